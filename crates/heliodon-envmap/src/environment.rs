@@ -57,6 +57,8 @@ pub struct EnvironmentMap {
     inside: Vec<bool>,
     /// Whether every pixel is inside (latlong): the filter then skips the mask.
     all_inside: bool,
+    /// Whether the filter treats the horizon as an edge ([`EnvironmentMap::with_horizon_edge`]).
+    horizon_edge: bool,
 }
 
 /// Rec.709 luminance weights of RGB radiance (docs/conventions.md "Colour":
@@ -124,6 +126,7 @@ impl EnvironmentMap {
             scale: 1.0,
             inside,
             all_inside,
+            horizon_edge: false,
         };
         Ok((map, report))
     }
@@ -163,6 +166,32 @@ impl EnvironmentMap {
         }
         self.scale = scale;
         Ok(self)
+    }
+
+    /// The same map with the horizon as an edge of the filter: a lookup above the horizon
+    /// interpolates only between rows above it, one below only between rows below, each
+    /// clamped to its half as at the poles. For a sky baked from a model that is black
+    /// below the horizon (`heliodon_sky::SkyModel::spectral_radiance`), where the bilinear
+    /// filter would otherwise blend the brightest row with the black one beneath and darken
+    /// the last half pixel above the horizon to half its radiance (a dark band along every
+    /// horizon). Needs a latlong map with an even number of rows, whose middle pixel
+    /// border is the horizon; not for photographs, whose ground continues the sky.
+    pub fn with_horizon_edge(mut self) -> Result<Self, EnvmapError> {
+        let h = self.image.height();
+        if self.kind != ProjectionKind::LatLong || h % 2 != 0 {
+            return Err(EnvmapError::Parameter {
+                name: "horizon_edge (rows of a latlong map)",
+                value: f64::from(h),
+                range: "an even number of rows of a latlong map",
+            });
+        }
+        self.horizon_edge = true;
+        Ok(self)
+    }
+
+    /// Whether the filter treats the horizon as an edge ([`Self::with_horizon_edge`]).
+    pub fn has_horizon_edge(&self) -> bool {
+        self.horizon_edge
     }
 
     /// The same rotation and scale with another image of the same size (used to keep a
@@ -326,7 +355,13 @@ impl EnvironmentMap {
     pub(crate) fn bilinear_taps(&self, u: f32, v: f32) -> ([usize; 4], f32, f32) {
         let (w, h) = (self.image.width(), self.image.height());
         let fx = u * w as f32 - 0.5;
-        let fy = (v * h as f32 - 0.5).clamp(0.0, (h - 1) as f32);
+        // The rows the filter may use: all, or the half of `v` with a horizon edge.
+        let (first, last) = match (self.horizon_edge, v < 0.5) {
+            (false, _) => (0, h - 1),
+            (true, true) => (0, h / 2 - 1),
+            (true, false) => (h / 2, h - 1),
+        };
+        let fy = (v * h as f32 - 0.5).clamp(first as f32, last as f32);
         let (x0f, y0f) = (floor_f32(fx), floor_f32(fy));
         let (x0, x1, row0, row1) = self.lattice(x0f, y0f);
         (
@@ -429,6 +464,37 @@ mod tests {
     use super::*;
     use crate::bake::bake;
     use crate::projection::tests::assert_dir_eq;
+
+    /// A sky of radiance 1 above the horizon and 0 below (a model baked to 32 × 16): with
+    /// the horizon edge, directions just above the horizon see 1 and just below 0, in the
+    /// `f32` and `f64` lookups and the sampler's binary16 texels alike; without it the
+    /// filter halves the radiance at the horizon (the dark band).
+    #[test]
+    fn horizon_edge_keeps_the_sky_bright_down_to_the_horizon() {
+        let image = bake(&LatLong, 32, 16, |d| if d.y > 0.0 { [1.0; 3] } else { [0.0; 3] });
+        let (plain, _) = EnvironmentMap::new(image, ProjectionKind::LatLong).unwrap();
+        let edged = plain.clone().with_horizon_edge().unwrap();
+        for elevation_deg in [0.01f64, 0.3, 2.0, 5.0] {
+            for azimuth in [0.1f64, 2.0, 4.0] {
+                let e = elevation_deg.to_radians();
+                let up = DVec3::new(e.cos() * azimuth.sin(), e.sin(), -e.cos() * azimuth.cos());
+                let down = DVec3::new(up.x, -up.y, up.z);
+                assert_eq!(edged.radiance(up), [1.0; 3]);
+                assert_eq!(edged.radiance_f32(up.as_vec3a()), [1.0; 3]);
+                assert_eq!(edged.radiance(down), [0.0; 3]);
+                let sampler = crate::sampling::EnvironmentSampler::new(edged.clone());
+                let (rgb, _) = sampler.radiance_mis_pdf_f32(up.as_vec3a(), false);
+                assert!((rgb[1] - 1.0).abs() < 1e-3, "{rgb:?}");
+            }
+        }
+        // Without the edge, 0.01° above the horizon is the mean of the rows either side.
+        let e = 0.01f64.to_radians();
+        let l = plain.radiance(DVec3::new(0.0, e.sin(), -e.cos()))[1];
+        assert!((l - 0.5).abs() < 0.01, "{l}");
+        // Only latlong maps with an even number of rows have the horizon on a pixel border.
+        let odd = EnvironmentMap::new(RgbImage::new(30, 15), ProjectionKind::LatLong).unwrap();
+        assert!(odd.0.with_horizon_edge().is_err());
+    }
     use std::f64::consts::FRAC_PI_2;
 
     /// Negative and non-finite samples are zeroed and counted; bad sizes are refused.

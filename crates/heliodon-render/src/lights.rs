@@ -100,19 +100,63 @@ impl SunDisk {
 /// luminance × solid angle (`heliodon_envmap::sampling`).
 pub struct EnvironmentLight {
     sampler: EnvironmentSampler,
+    horizon: Option<HorizonBand>,
+}
+
+/// The radiance of a sky model in a thin band just above the horizon, where it replaces
+/// the baked map ([`EnvironmentLight::with_horizon_band`]).
+struct HorizonBand {
+    /// `sin` of the band's top elevation: the band is `0 ≤ d_y < max_dy`.
+    max_dy: f32,
+    /// RGB radiance, W·m⁻²·sr⁻¹, along a unit scene direction.
+    radiance: Box<dyn Fn(Vec3A) -> Vec3A + Send + Sync>,
 }
 
 impl EnvironmentLight {
     /// Wraps a sampler (which owns its map).
     pub fn new(sampler: EnvironmentSampler) -> Self {
-        Self { sampler }
+        Self {
+            sampler,
+            horizon: None,
+        }
+    }
+
+    /// The same light with `radiance` (W·m⁻²·sr⁻¹ along a unit direction; the sky model
+    /// the map was baked from) instead of the map from the horizon up to `band_rad`
+    /// above it, for every use alike (what is seen, light samples, MIS), so that the
+    /// estimate stays unbiased for the one radiance function. A map of a sky's
+    /// `0.7°` rows cannot follow the last fraction of a degree above the horizon, where
+    /// the clear sky is brightest and Hosek & Wilkie's model (2012, Eq. 9's
+    /// `exp(B / (cos θ + 0.01))` term) turns steeply; a band of two rows costs a model
+    /// evaluation for the few rays that pass through it. The light-sampling density stays
+    /// the map's, which is positive there.
+    pub fn with_horizon_band(
+        mut self,
+        band_rad: f32,
+        radiance: impl Fn(Vec3A) -> Vec3A + Send + Sync + 'static,
+    ) -> Self {
+        self.horizon = Some(HorizonBand {
+            max_dy: band_rad.clamp(0.0, std::f32::consts::FRAC_PI_2).sin(),
+            radiance: Box::new(radiance),
+        });
+        self
+    }
+
+    /// The model's radiance along `dir` if it lies in the horizon band.
+    #[inline]
+    fn in_band(&self, dir: Vec3A) -> Option<Vec3A> {
+        let band = self.horizon.as_ref()?;
+        let dy = dir.y / dir.length();
+        (dy >= 0.0 && dy < band.max_dy).then(|| (band.radiance)(dir.normalize()))
     }
 
     /// Radiance arriving from unit direction `dir` (bilinear lookup, `f32`, of the map's
     /// own pixels: `heliodon_envmap::EnvironmentSampler::radiance_f32`; the light samples
-    /// and [`EnvironmentLight::eval_pdf`] read binary16 texels, within 2⁻¹¹ of it).
+    /// and [`EnvironmentLight::eval_pdf`] read binary16 texels, within 2⁻¹¹ of it; in the
+    /// horizon band, the sky model).
     pub fn eval(&self, dir: Vec3A) -> Vec3A {
-        Vec3A::from(self.sampler.radiance_f32(dir))
+        self.in_band(dir)
+            .unwrap_or_else(|| Vec3A::from(self.sampler.radiance_f32(dir)))
     }
 
     /// [`EnvironmentLight::eval`] and the pdf for MIS weights ([`LightSample::mis_pdf`],
@@ -122,7 +166,7 @@ impl EnvironmentLight {
     /// With `upper`, the pdf of [`EnvironmentLight::start_sample`]'s upper table.
     pub fn eval_pdf(&self, dir: Vec3A, upper: bool) -> (Vec3A, f32) {
         let (radiance, pdf) = self.sampler.radiance_mis_pdf_f32(dir, upper);
-        (Vec3A::from(radiance), pdf)
+        (self.in_band(dir).unwrap_or(Vec3A::from(radiance)), pdf)
     }
 
     /// Samples a direction from two uniform numbers in [0, 1). `f32` numbers carry 24
@@ -178,7 +222,9 @@ impl EnvironmentLight {
         let pdf = s.pdf_solid_angle;
         (pdf > 0.0 && pdf.is_finite()).then(|| LightSample {
             wi: s.direction,
-            radiance: Vec3A::from(s.rgb_radiance),
+            radiance: self
+                .in_band(s.direction)
+                .unwrap_or(Vec3A::from(s.rgb_radiance)),
             pdf,
             mis_pdf: s.mis_pdf_solid_angle,
         })
@@ -194,9 +240,10 @@ impl EnvironmentLight {
             .sampler
             .sample_accepting(u1, u2, |d| accept(d.as_vec3a()))?;
         let pdf = s.pdf_solid_angle as f32;
+        let wi = Vec3A::from(s.direction.as_vec3());
         (pdf > 0.0 && pdf.is_finite()).then(|| LightSample {
-            wi: s.direction.as_vec3().into(),
-            radiance: Vec3A::from(s.rgb_radiance),
+            wi,
+            radiance: self.in_band(wi).unwrap_or(Vec3A::from(s.rgb_radiance)),
             pdf,
             mis_pdf: pdf,
         })

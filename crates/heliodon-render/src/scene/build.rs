@@ -426,9 +426,11 @@ pub fn build_lights(
                 heliodon_envmap::bake::bake(&LatLong, SKY_MAP_WIDTH, SKY_MAP_WIDTH / 2, |d| {
                     model.rgb_radiance(d).map(|c| c as f32)
                 });
+            // The model is black below the horizon: the filter must not blend the two
+            // halves (`EnvironmentMap::with_horizon_edge`, no dark band above the horizon).
             let map = EnvironmentMap::new(image, ProjectionKind::LatLong)
-                .map_err(|e| invalid("sky", e.to_string()))?
-                .0;
+                .and_then(|(map, _)| map.with_horizon_edge())
+                .map_err(|e| invalid("sky", e.to_string()))?;
             let omega = model.sun_solid_angle_sr();
             let e = model.sun_rgb_irradiance();
             let sun_radiance = Vec3A::new(
@@ -436,10 +438,17 @@ pub fn build_lights(
                 (e[1] / omega) as f32,
                 (e[2] / omega) as f32,
             );
-            (
-                Some(EnvironmentLight::new(EnvironmentSampler::new(map))),
-                Some(sun_radiance),
-            )
+            // Two rows above the horizon come from the model itself (the map's rows cannot
+            // follow the sky's turn there; `EnvironmentLight::with_horizon_band`).
+            let band_rad = 2.0 * std::f32::consts::PI / (SKY_MAP_WIDTH / 2) as f32;
+            let model: std::sync::Arc<dyn heliodon_sky::SkyModel> = model.into();
+            let band_model = model.clone();
+            let light = EnvironmentLight::new(EnvironmentSampler::new(map))
+                .with_horizon_band(band_rad, move |d| {
+                    let rgb = band_model.rgb_radiance(d.as_dvec3());
+                    Vec3A::new(rgb[0] as f32, rgb[1] as f32, rgb[2] as f32)
+                });
+            (Some(light), Some(sun_radiance))
         }
     };
     let sun = match (sun_dir, irradiance_override, model_sun) {
@@ -465,4 +474,67 @@ pub fn build_lights(
         sun,
         sun_direction: sun_dir.map(vec3a),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene(sky: &str) -> SceneDescription {
+        toml::from_str(&format!(
+            r#"
+            [camera]
+            position = [0, 1, 0]
+            look_at = [0, 1, -1]
+            [film]
+            width = 8
+            height = 8
+            output = "x.exr"
+            [sun]
+            zenith_deg = 60
+            azimuth_deg = 180
+            {sky}
+            "#
+        ))
+        .unwrap()
+    }
+
+    /// Camera and BSDF rays see the sky model's radiance down to the horizon, where the
+    /// clear sky is brightest: within 2 % of the model at elevations of 0.02°–3°, every
+    /// azimuth, for Preetham and for Hosek–Wilkie, which turns steeply in the last
+    /// fraction of a degree (7 % between 0.35° and 0.02°). Before the fix the filter
+    /// blended the last row of the baked map with the black one below, and 0.02° up the
+    /// sky was at about half (the dark band the issue reports).
+    #[test]
+    fn the_sky_keeps_its_radiance_down_to_the_horizon() {
+        for model in ["preetham", "hosek"] {
+            let desc = scene(&format!("[sky]\nmodel = \"{model}\"\nturbidity = 3"));
+            let lights = build_lights(&desc, Path::new("."), None).unwrap();
+            let env = lights.environment.unwrap();
+            let params = SkyParams {
+                sun_direction: direction_from_angles(60f64.to_radians(), 180f64.to_radians()),
+                turbidity: 3.0,
+                ground_albedo: desc.sky.ground_albedo,
+            };
+            let sky: SkyModelKind = model.parse().unwrap();
+            let sky = sky.build(&params).unwrap();
+            for elevation_deg in [0.02f64, 0.1, 0.3, 1.0, 3.0] {
+                for azimuth_deg in [0.0f64, 45.0, 90.0, 180.0, 270.0] {
+                    let d = direction_from_angles(
+                        (90.0 - elevation_deg).to_radians(),
+                        azimuth_deg.to_radians(),
+                    );
+                    let want = sky.rgb_radiance(d)[1];
+                    let got = f64::from(env.eval(vec3a(d)).y);
+                    assert!(
+                        (got / want - 1.0).abs() < 0.02,
+                        "{model}, {elevation_deg}° up, azimuth {azimuth_deg}°: {got} vs {want}"
+                    );
+                }
+            }
+            // Below the horizon the sky is black.
+            let below = direction_from_angles(90.05f64.to_radians(), 0.0);
+            assert_eq!(env.eval(vec3a(below)), Vec3A::ZERO);
+        }
+    }
 }

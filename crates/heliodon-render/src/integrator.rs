@@ -186,9 +186,12 @@ impl RenderScene {
         if ns.dot(ng) < 0.0 {
             ns = -ns;
         }
-        if !material.transmits() && ng.dot(wo) < 0.0 {
-            ng = -ng;
-            ns = -ns;
+        if !material.transmits() {
+            if ng.dot(wo) < 0.0 {
+                ng = -ng;
+                ns = -ns;
+            }
+            ns = bend_towards_viewer(ns, ng, wo);
         }
         let frame = Frame::new(ns);
         let side = if ng.dot(wo) >= 0.0 { ng } else { -ng };
@@ -658,6 +661,29 @@ impl RenderScene {
             None => CameraSample::Background(self.escaped(ray.dir, camera_prev, settings, true)),
         }
     }
+}
+
+/// The shading normal `ns` of an opaque surface, turned towards its geometric normal `ng`
+/// (both on the side of the unit outgoing direction `wo`, `wo · ng ≥ 0`) as far as needed
+/// for `wo` to lie well inside its hemisphere: `wo · n ≥ wo · ng / 4`. Interpolated vertex
+/// normals tilt away from a viewer near a silhouette, and a `wo` below the shading
+/// hemisphere has no reflection at all (`f = 0` in the shading frame), so those pixels went
+/// black. The normal `n(t) = normalize((1 − t) ns + t ng)` with the smallest `t ∈ [0, 1]`
+/// that meets the bound is continuous in `wo` and never further from `ng` than `ns` was,
+/// which keeps a lower bound on what the surface reflects (the analytic silhouette test).
+/// In the spirit of Keller et al. 2017 ("The Iray Light Transport Simulation and Rendering
+/// System", arXiv:1705.01263, local shading normal adaption), which bends the shading
+/// normal so that the mirror direction stays above the surface; here the condition is on
+/// `wo`, what a diffuse or rough surface needs.
+fn bend_towards_viewer(ns: Vec3A, ng: Vec3A, wo: Vec3A) -> Vec3A {
+    let (a, b) = (wo.dot(ns), wo.dot(ng));
+    let target = 0.25 * b;
+    if a >= target || b <= 0.0 {
+        return ns;
+    }
+    // (1 − t) a + t b = target, for the unnormalised blend; a < target < b.
+    let t = (target - a) / (b - a);
+    ((1.0 - t) * ns + t * ng).normalize_or(ng)
 }
 
 /// What one camera sample saw.

@@ -389,3 +389,92 @@ fn images_do_not_depend_on_the_thread_count() {
     assert_eq!(a.image, b.image);
     let _ = Vec3::ZERO;
 }
+
+/// A UV sphere of `segments` × `rings` quads (split into triangles) with smooth vertex
+/// normals (the unit positions), and the largest angle between a vertex normal and the
+/// geometric normal of a triangle that uses it, rad.
+fn coarse_smooth_sphere(segments: u32, rings: u32) -> (heliodon_render::TriangleMesh, f32) {
+    let mut positions = Vec::new();
+    for r in 0..=rings {
+        let theta = std::f32::consts::PI * r as f32 / rings as f32;
+        for s in 0..segments {
+            let phi = std::f32::consts::TAU * s as f32 / segments as f32;
+            positions.push(Vec3A::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                theta.sin() * phi.sin(),
+            ));
+        }
+    }
+    let id = |r: u32, s: u32| r * segments + s % segments;
+    let mut indices = Vec::new();
+    for r in 0..rings {
+        for s in 0..segments {
+            let (a, b, c, d) = (id(r, s), id(r, s + 1), id(r + 1, s), id(r + 1, s + 1));
+            // Counter-clockwise seen from outside; the pole rows lose their degenerate half.
+            if r > 0 {
+                indices.push([a, b, c]);
+            }
+            if r + 1 < rings {
+                indices.push([b, d, c]);
+            }
+        }
+    }
+    let mut alpha_max = 0.0f32;
+    for t in &indices {
+        let p = t.map(|i| positions[i as usize]);
+        let ng = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
+        assert!(ng.dot(p[0] + p[1] + p[2]) > 0.0, "faces outwards");
+        for v in p {
+            alpha_max = alpha_max.max(v.dot(ng).clamp(-1.0, 1.0).acos());
+        }
+    }
+    let mesh =
+        heliodon_render::TriangleMesh::new(positions.clone(), Some(positions), None, indices)
+            .unwrap();
+    (mesh, alpha_max)
+}
+
+/// No silhouette goes black on a smooth-shaded mesh. A convex diffuse mesh of reflectance ρ
+/// under a uniform sky of radiance L sees the sky over at least its facet's hemisphere, so
+/// a point whose shading normal is α from the geometric one receives at least the
+/// irradiance of a plane tilted by α, `π L (1 + cos α) / 2` (the tilted plane's view
+/// factor to the sky, e.g. Duffie & Beckman, *Solar Engineering of Thermal Processes*,
+/// Eq. 2.16.1's `(1 + cos β) / 2`), and shows at least `ρ L (1 + cos α_max) / 2`; pixels
+/// on the silhouette mix that with the sky's L. A sphere of 8 × 4 quads (α_max = 30.4°),
+/// seen whole: every pixel at least the minimum, less 5 % for the noise of 64 samples.
+#[test]
+fn a_coarse_smooth_sphere_has_no_pixel_below_the_analytic_minimum() {
+    let (mesh, alpha_max) = coarse_smooth_sphere(8, 4);
+    let rho = 0.8f32;
+    let minimum = rho * (1.0 + alpha_max.cos()) / 2.0;
+    let camera =
+        Camera::look_at(Vec3A::new(0.3, 0.4, 6.0), Vec3A::ZERO, Vec3A::Y, 24.0, 1.0).unwrap();
+    let scene = RenderScene {
+        geometry: SceneGeometry::new(vec![Shape::Mesh(mesh)]).unwrap(),
+        materials: vec![diffuse(rho)],
+        holdout: vec![false],
+        camera,
+        environment: Some(uniform_sky([1.0; 3])),
+        background: None,
+        sun: None,
+    };
+    let s = RenderSettings {
+        width: 48,
+        height: 48,
+        ..settings(64)
+    };
+    let out = render(&scene, &s, &|_| {});
+    let darkest = out
+        .image
+        .pixels()
+        .map(|p| p[0])
+        .fold(f32::INFINITY, f32::min);
+    let covered = out.alpha.iter().filter(|&&a| a > 0.0).count();
+    assert!(covered > 400, "the sphere fills part of the frame: {covered}");
+    assert!(
+        darkest >= 0.95 * minimum,
+        "darkest pixel {darkest}, analytic minimum {minimum} (α_max = {}°)",
+        alpha_max.to_degrees()
+    );
+}

@@ -25,6 +25,7 @@ use crate::bsdf::diffuse::Diffuse;
 use crate::bsdf::Material;
 use crate::camera::Camera;
 use crate::geometry::{Plane, Sphere, Transform};
+use crate::lights::sun::solar_limb_darkening;
 use crate::lights::{EnvironmentLight, SunDisk};
 use crate::mesh_io::{load_mesh, MeshLimits};
 use crate::{SceneGeometry, Shape};
@@ -468,6 +469,14 @@ pub fn build_lights(
         }
         _ => None,
     };
+    // The Sun's own limb darkening shapes every disk that is not a photograph's.
+    let sun = sun.map(|disk| {
+        let elevation = f64::from(disk.direction().y.clamp(-1.0, 1.0)).asin();
+        match solar_limb_darkening(elevation, sky.turbidity) {
+            Some(profile) => disk.with_limb_darkening(profile),
+            None => disk,
+        }
+    });
     Ok(FrameLights {
         environment,
         background: None,

@@ -1,100 +1,12 @@
-//! Light sources of an outdoor scene: the sun as a disk of its real angular size, and the sky
-//! or a photographed environment as an importance-sampled environment map.
+//! The sky or a photographed environment as an importance-sampled environment map.
 //!
 //! Radiance in W·m⁻²·sr⁻¹, linear Rec.709; pdfs per steradian.
 
 use glam::Vec3A;
 use heliodon_envmap::sampling::{EnvironmentDraw, EnvironmentSampleF32, EnvironmentSampler};
 
+use super::LightSample;
 use crate::rng::Rng;
-use crate::sampling::{uniform_cone, uniform_cone_pdf, Frame};
-
-/// A light sample: direction towards the light, radiance arriving along it, solid-angle pdf.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LightSample {
-    /// Unit world direction towards the light.
-    pub wi: Vec3A,
-    /// Radiance arriving from `wi`.
-    pub radiance: Vec3A,
-    /// Solid-angle pdf of `wi`.
-    pub pdf: f32,
-    /// The pdf for multiple-importance-sampling weights: `pdf`, or for an environment
-    /// light the density that [`EnvironmentLight::eval_pdf`] gives for `wi`, which may
-    /// differ from it by binary16 rounding (`heliodon_envmap`'s
-    /// `EnvironmentSampleF32::mis_pdf_solid_angle`). Weight with this, divide by `pdf`.
-    pub mis_pdf: f32,
-}
-
-/// The sun as a uniform disk (a cone of directions) of radiance L, sampled uniformly in the
-/// cone: pdf = 1 / (2π (1 − cos α)). Its irradiance at normal incidence is E = L · Ω.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SunDisk {
-    frame: Frame,
-    cos_max: f32,
-    radiance: Vec3A,
-}
-
-impl SunDisk {
-    /// A disk centred on unit `direction` with angular radius `angular_radius_rad` and
-    /// uniform `radiance`.
-    pub fn new(direction: Vec3A, angular_radius_rad: f32, radiance: Vec3A) -> Self {
-        Self {
-            frame: Frame::new(direction.normalize()),
-            cos_max: angular_radius_rad.cos(),
-            radiance,
-        }
-    }
-
-    /// A disk of the given angular radius whose irradiance at normal incidence is
-    /// `irradiance` (W/m²): L = E / Ω.
-    pub fn from_irradiance(direction: Vec3A, angular_radius_rad: f32, irradiance: Vec3A) -> Self {
-        let omega = std::f32::consts::TAU * (1.0 - angular_radius_rad.cos());
-        Self::new(direction, angular_radius_rad, irradiance / omega)
-    }
-
-    /// Unit direction to the disk's centre.
-    pub fn direction(&self) -> Vec3A {
-        self.frame.n
-    }
-
-    /// Disk radiance.
-    pub fn radiance(&self) -> Vec3A {
-        self.radiance
-    }
-
-    /// Solid angle of the disk, sr.
-    pub fn solid_angle_sr(&self) -> f32 {
-        std::f32::consts::TAU * (1.0 - self.cos_max)
-    }
-
-    /// Samples a direction in the disk.
-    pub fn sample(&self, u: [f32; 2]) -> LightSample {
-        LightSample {
-            wi: self.frame.to_world(uniform_cone(u, self.cos_max)),
-            radiance: self.radiance,
-            pdf: uniform_cone_pdf(self.cos_max),
-            mis_pdf: uniform_cone_pdf(self.cos_max),
-        }
-    }
-
-    /// Radiance seen along unit `dir`: L inside the disk, 0 outside.
-    pub fn eval(&self, dir: Vec3A) -> Vec3A {
-        if dir.dot(self.frame.n) >= self.cos_max {
-            self.radiance
-        } else {
-            Vec3A::ZERO
-        }
-    }
-
-    /// pdf of [`SunDisk::sample`] for `dir`.
-    pub fn pdf(&self, dir: Vec3A) -> f32 {
-        if dir.dot(self.frame.n) >= self.cos_max {
-            uniform_cone_pdf(self.cos_max)
-        } else {
-            0.0
-        }
-    }
-}
 
 /// An environment light: radiance from every direction, importance sampled in proportion to
 /// luminance × solid angle (`heliodon_envmap::sampling`).
@@ -227,6 +139,7 @@ impl EnvironmentLight {
                 .unwrap_or(Vec3A::from(s.rgb_radiance)),
             pdf,
             mis_pdf: s.mis_pdf_solid_angle,
+            distance: f32::INFINITY,
         })
     }
 
@@ -246,6 +159,7 @@ impl EnvironmentLight {
             radiance: self.in_band(wi).unwrap_or(Vec3A::from(s.rgb_radiance)),
             pdf,
             mis_pdf: pdf,
+            distance: f32::INFINITY,
         })
     }
 
@@ -258,24 +172,6 @@ impl EnvironmentLight {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn sun_disk_irradiance_is_radiance_times_solid_angle() {
-        // E⊥ = ∫_disk L cos dω ≈ L Ω for a small disk; Monte Carlo over the disk's samples.
-        let radius = 0.2666f32.to_radians();
-        let sun = SunDisk::from_irradiance(Vec3A::Y, radius, Vec3A::splat(1000.0));
-        let mut rng = Rng::for_sample(1, 2, 3);
-        let n = 10_000;
-        let mut e = 0.0f64;
-        for _ in 0..n {
-            let s = sun.sample(rng.next_2d());
-            assert!(sun.eval(s.wi).x > 0.0);
-            assert!((sun.pdf(s.wi) - s.pdf).abs() < 1e-3 * s.pdf);
-            e += f64::from(s.radiance.x * s.wi.y / s.pdf);
-        }
-        assert!((e / n as f64 - 1000.0).abs() < 0.1, "{}", e / n as f64);
-        assert_eq!(sun.eval(Vec3A::X), Vec3A::ZERO);
-    }
 
     /// An environment light's samples report the pdf that `pdf` and the MIS pdf and
     /// radiance that `eval_pdf` give for the same direction (the MIS pdf within binary16

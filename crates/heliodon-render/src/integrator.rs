@@ -34,6 +34,7 @@ use crate::bsdf::Material;
 use crate::camera::Camera;
 use crate::geometry::terminator::offset_ray_origin;
 use crate::geometry::{Hit, Ray};
+use crate::lights::local::LocalLights;
 use crate::lights::{EnvironmentLight, LightSample, SunDisk};
 use crate::rng::Rng;
 use crate::sampling::{power_heuristic, Frame};
@@ -81,6 +82,8 @@ pub struct RenderScene {
     pub background: Option<EnvironmentLight>,
     /// The sun.
     pub sun: Option<SunDisk>,
+    /// Lamps and emissive shapes (`LocalLights::default()` for none).
+    pub lights: LocalLights,
 }
 
 /// Sampling settings.
@@ -151,12 +154,17 @@ struct Previous {
     /// Whether the vertex drew its environment sample from the upper-hemisphere table
     /// ([`EnvironmentLight::start_sample`]), so that escaped rays weigh against that one.
     upper_env: bool,
+    /// Where the local lights were sampled from at the vertex (its shadow-ray origin), m,
+    /// for the MIS weight of a ray that hits an emissive shape.
+    point: Vec3A,
 }
 
 /// Light samples drawn at a vertex ([`RenderScene::draw_direct`]).
 struct DrawnLights {
     sun: Option<LightSample>,
     environment: Option<LightSample>,
+    /// A local light chosen by power.
+    local: Option<LightSample>,
     /// The lecture estimator's environment sum, already traced.
     lecture: Option<Vec3A>,
 }
@@ -278,8 +286,16 @@ impl RenderScene {
         let mut drawn = DrawnLights {
             sun: self.sun.as_ref().map(|sun| sun.sample(rng.next_2d())),
             environment: None,
+            local: None,
             lecture: None,
         };
+        if !self.lights.is_empty() {
+            let u_light = rng.next_f32();
+            let [a, b] = rng.next_2d();
+            drawn.local = self
+                .lights
+                .sample_li(s.shadow_origin, u_light, [a, b, rng.next_f32()]);
+        }
         if let Some(env) = &self.environment {
             match settings.environment_estimator {
                 EnvironmentEstimator::ImportanceSampled => {
@@ -327,6 +343,9 @@ impl RenderScene {
         if let Some(ls) = &drawn.environment {
             l += self.light_sample_contribution(s, ls, settings);
         }
+        if let Some(ls) = &drawn.local {
+            l += self.light_sample_contribution(s, ls, settings);
+        }
         if let Some(lecture) = drawn.lecture {
             l += lecture;
         }
@@ -358,7 +377,7 @@ impl RenderScene {
         if f == Vec3A::ZERO {
             return Vec3A::ZERO;
         }
-        if self.geometry.occluded(&Ray::infinite(s.shadow_origin, wi)) {
+        if self.geometry.occluded(&shadow_ray(s.shadow_origin, ls)) {
             return Vec3A::ZERO;
         }
         let w = if settings.mis {
@@ -426,6 +445,25 @@ impl RenderScene {
                 break;
             };
             is_camera = false;
+            if let Some((i, light)) = self.lights.emitter(hit.shape) {
+                let le = light.emitted(hit.geometric_normal, -ray.dir);
+                if le != Vec3A::ZERO {
+                    let w = if prev.delta {
+                        1.0
+                    } else if !settings.mis {
+                        0.0
+                    } else {
+                        let pdf = self.lights.pdf_li_area(
+                            i,
+                            prev.point,
+                            hit.point,
+                            hit.geometric_normal,
+                        );
+                        power_heuristic(prev.pdf, pdf)
+                    };
+                    l += beta * le * w;
+                }
+            }
             if depth >= settings.max_depth {
                 break;
             }
@@ -459,6 +497,7 @@ impl RenderScene {
                 pdf: bs.pdf,
                 delta: bs.delta,
                 upper_env: upper,
+                point: s.shadow_origin,
             };
             depth += 1;
             if depth >= settings.rr_depth {
@@ -502,6 +541,7 @@ impl RenderScene {
             pdf: bsdf_pdf,
             delta: false,
             upper_env: false,
+            point: Vec3A::ZERO,
         };
         self.escaped(dir, prev, settings, false)
     }
@@ -575,6 +615,7 @@ impl RenderScene {
                             pdf: bs.pdf,
                             delta: bs.delta,
                             upper_env: false,
+                            point: s.shadow_origin,
                         };
                         let with = self.radiance(ray, hit, rng, settings, 1, prev, false);
                         delta += bs.weight * with - lights;
@@ -627,6 +668,7 @@ impl RenderScene {
             pdf: 0.0,
             delta: true,
             upper_env: false,
+            point: ray.origin,
         };
         match self.geometry.intersect(&ray) {
             Some(hit) if self.holdout[hit.shape as usize] => {
@@ -660,6 +702,17 @@ impl RenderScene {
             )),
             None => CameraSample::Background(self.escaped(ray.dir, camera_prev, settings, true)),
         }
+    }
+}
+
+/// The shadow ray towards a light sample: to the sampled point, stopping short of it by a
+/// relative 10⁻³ so that an emitter's own surface does not block it, or unbounded towards
+/// the sun and the environment.
+fn shadow_ray(origin: Vec3A, ls: &LightSample) -> Ray {
+    if ls.distance.is_finite() {
+        Ray::new(origin, ls.wi, ls.distance * (1.0 - 1e-3))
+    } else {
+        Ray::infinite(origin, ls.wi)
     }
 }
 

@@ -9,6 +9,7 @@ use heliodon_render::bsdf::diffuse::Diffuse;
 use heliodon_render::bsdf::Material;
 use heliodon_render::camera::Camera;
 use heliodon_render::integrator::{render, HoldoutMode, RenderOutput, RenderScene, RenderSettings};
+use heliodon_render::lights::local::LocalLights;
 use heliodon_render::lights::{EnvironmentLight, SunDisk};
 use heliodon_render::{Plane, SceneGeometry, Shape, Sphere, Transform};
 
@@ -84,6 +85,7 @@ fn diffuse_plane_under_a_uniform_sky_shows_rho_l() {
         environment: Some(uniform_sky([2.0, 1.0, 0.5])),
         background: None,
         sun: None,
+        lights: LocalLights::default(),
     };
     let out = render(&scene, &settings(256), &|_| {});
     let m = mean(&out);
@@ -112,6 +114,7 @@ fn diffuse_plane_under_the_sun_alone_shows_rho_e_cos_over_pi() {
         environment: None,
         background: None,
         sun: Some(sun),
+        lights: LocalLights::default(),
     };
     let out = render(&scene, &settings(64), &|_| {});
     let expected = 0.5 * 1000.0 * 0.5 / std::f64::consts::PI;
@@ -139,6 +142,7 @@ fn white_furnace_sphere_shows_rho_l() {
             environment: Some(uniform_sky([1.0; 3])),
             background: None,
             sun: None,
+            lights: LocalLights::default(),
         };
         let out = render(&scene, &settings(256), &|_| {});
         let m = mean(&out);
@@ -164,6 +168,7 @@ fn holdout_plane_without_objects_reproduces_the_environment_exactly() {
             0.01,
             Vec3A::splat(100.0),
         )),
+        lights: LocalLights::default(),
     };
     for mode in [HoldoutMode::Differential, HoldoutMode::Lecture] {
         let out = render(
@@ -203,6 +208,7 @@ fn a_synthetic_object_casts_a_shadow_on_a_holdout() {
             0.01,
             Vec3A::splat(1000.0),
         )),
+        lights: LocalLights::default(),
     };
     let out = render(&scene, &settings(16), &|_| {});
     for (p, m) in out.image.pixels().zip(out.shadow.pixels()) {
@@ -239,6 +245,7 @@ fn mis_on_and_off_agree_on_the_mean() {
             3f32.to_radians(),
             Vec3A::splat(50.0),
         )),
+        lights: LocalLights::default(),
     };
     let base = RenderSettings {
         width: 16,
@@ -300,6 +307,7 @@ fn a_tilted_plane_sees_the_environment_below_the_horizon_with_and_without_mis() 
         environment: Some(EnvironmentLight::new(EnvironmentSampler::new(map.clone()))),
         background: None,
         sun: None,
+        lights: LocalLights::default(),
     };
     let base = RenderSettings {
         max_depth: 1,
@@ -360,6 +368,7 @@ fn a_kilometre_plane_does_not_shadow_itself() {
         environment: Some(uniform_sky([1.0; 3])),
         background: None,
         sun: None,
+        lights: LocalLights::default(),
     };
     let m = mean(&render(&scene, &settings(256), &|_| {}));
     assert!((m[1] - 0.5).abs() < 0.005, "{} vs 0.5", m[1]);
@@ -375,6 +384,7 @@ fn images_do_not_depend_on_the_thread_count() {
         environment: Some(uniform_sky([1.0; 3])),
         background: None,
         sun: None,
+        lights: LocalLights::default(),
     };
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
@@ -458,6 +468,7 @@ fn a_coarse_smooth_sphere_has_no_pixel_below_the_analytic_minimum() {
         environment: Some(uniform_sky([1.0; 3])),
         background: None,
         sun: None,
+        lights: LocalLights::default(),
     };
     let s = RenderSettings {
         width: 48,
@@ -477,4 +488,104 @@ fn a_coarse_smooth_sphere_has_no_pixel_below_the_analytic_minimum() {
         "darkest pixel {darkest}, analytic minimum {minimum} (α_max = {}°)",
         alpha_max.to_degrees()
     );
+}
+
+/// A camera 0.5 m above the origin looking straight down, 4° field of view.
+fn low_top_camera() -> Camera {
+    Camera::look_at(
+        Vec3A::new(0.0, 0.5, 0.0),
+        Vec3A::ZERO,
+        Vec3A::NEG_Z,
+        4.0,
+        1.0,
+    )
+    .unwrap()
+}
+
+fn local_scene(shapes: Vec<Shape>, materials: Vec<Material>, lights: LocalLights) -> RenderScene {
+    let n = shapes.len();
+    RenderScene {
+        geometry: SceneGeometry::new(shapes).unwrap(),
+        materials,
+        holdout: vec![false; n],
+        camera: low_top_camera(),
+        environment: None,
+        background: None,
+        sun: None,
+        lights,
+    }
+}
+
+/// A point light of intensity I at height h above a diffuse plane of reflectance ρ: the
+/// plane right below shows `ρ I / (π h²)` (inverse square, normal incidence).
+#[test]
+fn a_point_light_lights_the_plane_below_by_the_inverse_square_law() {
+    use heliodon_render::lights::local::LocalLight;
+    use heliodon_render::lights::point::PointLight;
+    let light = PointLight {
+        position: Vec3A::new(0.0, 1.0, 0.0),
+        intensity: Vec3A::new(3.0, 2.0, 1.0),
+    };
+    let scene = local_scene(
+        vec![ground(100.0)],
+        vec![diffuse(0.5)],
+        LocalLights::new(vec![LocalLight::Point(light)]),
+    );
+    let m = mean(&render(&scene, &settings(4), &|_| {}));
+    for (c, i) in [3.0f64, 2.0, 1.0].into_iter().enumerate() {
+        let want = 0.5 * i / std::f64::consts::PI;
+        // The 4° view spans ±1.7 cm at 1 m: cos³ falloff below 10⁻³.
+        assert!((m[c] / want - 1.0).abs() < 2e-3, "{m:?} vs {want}");
+    }
+}
+
+/// A downward-facing emissive square (side a, radiance L) at height h, centred above a
+/// diffuse plane: the point below receives `E = π L F`, F the configuration factor of a
+/// plane element to a parallel rectangle, four `(a/2) × (a/2)` ones with a corner above it
+/// (Howell, *A Catalog of Radiation Heat Transfer Configuration Factors*, "differential
+/// planar element to a parallel rectangle"): `F = (1/2π) Σ [X/√(1+X²) atan(Y/√(1+X²)) +
+/// Y/√(1+Y²) atan(X/√(1+Y²))]`, X = Y = a/(2h); the plane shows ρ L F. With and without
+/// MIS (BSDF rays that hit the emitter count only with MIS).
+#[test]
+fn an_emissive_square_lights_the_plane_by_its_configuration_factor() {
+    use heliodon_render::lights::area::AreaLight;
+    use heliodon_render::lights::local::LocalLight;
+    let emitter = Plane {
+        size: [1.0, 1.0],
+        transform: Transform {
+            rotation_deg: Vec3::new(180.0, 0.0, 0.0),
+            translation: Vec3::new(0.0, 1.0, 0.0),
+            ..Transform::IDENTITY
+        },
+    }
+    .to_mesh()
+    .unwrap();
+    let triangles = (0..emitter.triangle_count())
+        .map(|t| emitter.triangle(t).unwrap())
+        .collect();
+    let light = AreaLight::new(triangles, Vec3A::splat(2.0), false).unwrap();
+    let x = 0.5f64;
+    let s = x / (1.0 + x * x).sqrt();
+    let f = 4.0 * (2.0 * s * s.atan()) / (2.0 * std::f64::consts::PI);
+    let want = 0.5 * 2.0 * f;
+    for mis in [true, false] {
+        let scene = local_scene(
+            vec![ground(100.0), Shape::Mesh(emitter.clone())],
+            vec![diffuse(0.5), diffuse(0.0)],
+            LocalLights::new(vec![LocalLight::Area {
+                light: light.clone(),
+                shape: 1,
+            }]),
+        );
+        let out = render(
+            &scene,
+            &RenderSettings {
+                mis,
+                ..settings(256)
+            },
+            &|_| {},
+        );
+        let m = mean(&out);
+        assert!((m[1] / want - 1.0).abs() < 0.01, "MIS {mis}: {m:?} vs {want}");
+    }
 }

@@ -84,6 +84,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         environment: None,
         background: None,
         sun: None,
+        lights: stat.lights,
     };
     let bar = progress_bar(u64::from(settings.height) * todo.len() as u64, "render");
     let mut report = Vec::new();

@@ -97,6 +97,13 @@ impl SunDisk {
         std::f32::consts::TAU * (1.0 - self.cos_max)
     }
 
+    /// Power the sun delivers to a scene of bounding radius `scene_radius_m` (m), W: its
+    /// irradiance at normal incidence over the scene's disk, `π r² L̄ Ω` (pbrt-v4,
+    /// `DistantLight::Phi`).
+    pub fn power(&self, scene_radius_m: f32) -> Vec3A {
+        std::f32::consts::PI * scene_radius_m * scene_radius_m * self.radiance * self.solid_angle_sr()
+    }
+
     /// Radiance at cosine `cos_theta` from the disk's centre (inside the disk).
     #[inline]
     fn radiance_at(&self, cos_theta: f32) -> Vec3A {

@@ -17,7 +17,8 @@ use heliodon_sky::sun::{default_delta_t_s, position, Algorithm, Observer};
 use heliodon_sky::{SkyModelKind, SkyParams};
 
 use super::description::{
-    MaterialDescription, ScaleDescription, SceneDescription, ShapeDescription, ShapeKind,
+    EmissionDescription, LightDescription, MaterialDescription, ScaleDescription,
+    SceneDescription, ShapeDescription, ShapeKind,
 };
 use crate::bsdf::conductor::RoughConductor;
 use crate::bsdf::dielectric::SmoothDielectric;
@@ -25,6 +26,10 @@ use crate::bsdf::diffuse::Diffuse;
 use crate::bsdf::Material;
 use crate::camera::Camera;
 use crate::geometry::{Plane, Sphere, Transform};
+use crate::lights::area::AreaLight;
+use crate::lights::local::{LocalLight, LocalLights};
+use crate::lights::point::{rgb_from_candela, PointLight};
+use crate::lights::spot::SpotLight;
 use crate::lights::sun::solar_limb_darkening;
 use crate::lights::{EnvironmentLight, SunDisk};
 use crate::mesh_io::{load_mesh, MeshLimits};
@@ -83,6 +88,8 @@ pub struct StaticScene {
     pub holdout: Vec<bool>,
     /// The camera.
     pub camera: Camera,
+    /// The scene's own lights: lamps and emissive shapes (they do not move with the sun).
+    pub lights: LocalLights,
 }
 
 /// The lights of one frame.
@@ -215,6 +222,15 @@ pub fn build_static(desc: &SceneDescription, base: &Path) -> Result<StaticScene,
         materials.push(material(&format!("{key}.material"), &s.material)?);
         holdout.push(s.holdout);
     }
+    let mut local = Vec::new();
+    for (i, s) in desc.shapes.iter().enumerate() {
+        if let Some(e) = &s.emission {
+            local.push(area_light(&format!("shape[{i}].emission"), e, &shapes[i], i)?);
+        }
+    }
+    for (i, l) in desc.lights.iter().enumerate() {
+        local.push(lamp(&format!("light[{i}]"), l)?);
+    }
     let geometry = SceneGeometry::new(shapes).map_err(|e| invalid("shape", e.to_string()))?;
     let c = &desc.camera;
     let camera = Camera::look_at(
@@ -230,6 +246,146 @@ pub fn build_static(desc: &SceneDescription, base: &Path) -> Result<StaticScene,
         materials,
         holdout,
         camera,
+        lights: LocalLights::new(local),
+    })
+}
+
+/// A colour for photometric lights: finite, ≥ 0, not black.
+fn light_colour(key: &str, c: [f32; 3]) -> Result<Vec3A, BuildError> {
+    let v = Vec3A::from(c);
+    if !v.is_finite() || v.min_element() < 0.0 || v.max_element() <= 0.0 {
+        return Err(invalid(
+            format!("{key}.color"),
+            format!("{c:?} must be finite, ≥ 0 and not black"),
+        ));
+    }
+    Ok(v)
+}
+
+/// A non-negative finite photometric quantity.
+fn photometric(key: &str, v: f32, unit: &str) -> Result<f32, BuildError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(invalid(key, format!("{v} {unit} must be finite and ≥ 0")))
+    }
+}
+
+/// The area light of an emissive shape (shape id `id`).
+fn area_light(
+    key: &str,
+    e: &EmissionDescription,
+    shape: &Shape,
+    id: usize,
+) -> Result<LocalLight, BuildError> {
+    let radiance = match (e.radiance, e.luminance) {
+        (Some(l), None) => {
+            let v = Vec3A::from(l);
+            if !v.is_finite() || v.min_element() < 0.0 {
+                return Err(invalid(
+                    format!("{key}.radiance"),
+                    format!("{l:?} must be finite and ≥ 0"),
+                ));
+            }
+            v
+        }
+        (None, Some(lv)) => rgb_from_candela(
+            light_colour(key, e.color)?,
+            photometric(&format!("{key}.luminance"), lv, "cd/m²")?,
+        ),
+        _ => {
+            return Err(invalid(
+                key,
+                "give radiance = [r, g, b] (W·m⁻²·sr⁻¹) or luminance (cd/m²), one of the two",
+            ))
+        }
+    };
+    let Shape::Mesh(mesh) = shape else {
+        return Err(invalid(key, "only a mesh or a plane can emit"));
+    };
+    let triangles = (0..mesh.triangle_count())
+        .filter_map(|t| mesh.triangle(t))
+        .collect();
+    let light = AreaLight::new(triangles, radiance, e.two_sided)
+        .ok_or_else(|| invalid(key, "the shape has no area to emit from"))?;
+    Ok(LocalLight::Area {
+        light,
+        shape: id as u32,
+    })
+}
+
+/// A `[[light]]` lamp.
+fn lamp(key: &str, l: &LightDescription) -> Result<LocalLight, BuildError> {
+    let position = |p: [f32; 3]| {
+        let v = Vec3A::from(p);
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(invalid(format!("{key}.position"), "must be finite"))
+        }
+    };
+    // Luminous intensity (cd) from lumens or candela, over the light's effective solid angle.
+    let candela = |lumens: Option<f32>, candela: Option<f32>, omega: f32| match (lumens, candela)
+    {
+        (Some(lm), None) => Ok(photometric(&format!("{key}.lumens"), lm, "lm")? / omega),
+        (None, Some(cd)) => photometric(&format!("{key}.candela"), cd, "cd"),
+        _ => Err(invalid(
+            key,
+            "give lumens (lm) or candela (cd), one of the two",
+        )),
+    };
+    Ok(match *l {
+        LightDescription::Point {
+            position: p,
+            color,
+            lumens,
+            candela: cd,
+        } => LocalLight::Point(PointLight {
+            position: position(p)?,
+            intensity: rgb_from_candela(
+                light_colour(key, color)?,
+                candela(lumens, cd, 4.0 * std::f32::consts::PI)?,
+            ),
+        }),
+        LightDescription::Spot {
+            position: p,
+            look_at,
+            color,
+            lumens,
+            candela: cd,
+            cone_angle_deg,
+            cone_delta_deg,
+        } => {
+            if !(cone_angle_deg > 0.0 && cone_angle_deg <= 90.0) {
+                return Err(invalid(
+                    format!("{key}.cone_angle_deg"),
+                    format!("{cone_angle_deg}° is outside (0°, 90°]"),
+                ));
+            }
+            if !(0.0..=cone_angle_deg).contains(&cone_delta_deg) {
+                return Err(invalid(
+                    format!("{key}.cone_delta_deg"),
+                    format!("{cone_delta_deg}° is outside [0°, cone_angle_deg]"),
+                ));
+            }
+            let from = position(p)?;
+            let direction = Vec3A::from(look_at) - from;
+            if !direction.is_finite() || direction.length_squared() == 0.0 {
+                return Err(invalid(
+                    format!("{key}.look_at"),
+                    "must be finite and away from the position",
+                ));
+            }
+            let (cone, delta) = (cone_angle_deg.to_radians(), cone_delta_deg.to_radians());
+            let omega = SpotLight::effective_solid_angle(cone, delta);
+            LocalLight::Spot(SpotLight::new(
+                from,
+                direction,
+                rgb_from_candela(light_colour(key, color)?, candela(lumens, cd, omega)?),
+                cone,
+                delta,
+            ))
+        }
     })
 }
 
@@ -544,6 +700,51 @@ mod tests {
             // Below the horizon the sky is black.
             let below = direction_from_angles(90.05f64.to_radians(), 0.0);
             assert_eq!(env.eval(vec3a(below)), Vec3A::ZERO);
+        }
+    }
+
+    /// `[[light]]` lamps and a shape's `emission` become local lights with the photometric
+    /// brightness asked for; contradictory or missing brightness is an error naming the key.
+    #[test]
+    fn lamps_and_emissive_shapes_are_built_from_the_scene_file() {
+        let desc = scene(
+            r#"
+            [[shape]]
+            type = "plane"
+            size = [1, 1]
+            emission = { luminance = 500, color = [1, 0.8, 0.6] }
+            [[light]]
+            type = "point"
+            position = [0, 3, 0]
+            lumens = 800
+            [[light]]
+            type = "spot"
+            position = [1, 3, 0]
+            look_at = [1, 0, 0]
+            candela = 2000
+            cone_angle_deg = 35
+            "#,
+        );
+        let built = build_static(&desc, Path::new(".")).unwrap();
+        let lights = built.lights.lights();
+        assert_eq!(lights.len(), 3);
+        let luminance = |v: Vec3A| 683.0 * (0.2126 * v.x + 0.7152 * v.y + 0.0722 * v.z);
+        // 800 lm from a point: Φ_v = 683 Y(Φ) = 800.
+        assert!((luminance(lights[1].power()) / 800.0 - 1.0).abs() < 1e-4);
+        // The emissive 1 m² plane: Φ_v = π L_v A = 500π lm.
+        let area_lm = luminance(lights[0].power());
+        assert!((area_lm / (500.0 * std::f32::consts::PI) - 1.0).abs() < 1e-4);
+        assert!(built.lights.emitter(0).is_some() && built.lights.emitter(1).is_none());
+        for bad in [
+            "[[light]]\ntype = \"point\"\nposition = [0, 1, 0]",
+            "[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\nlumens = 1\ncandela = 1",
+            "[[light]]\ntype = \"spot\"\nposition = [0, 1, 0]\nlook_at = [0, 1, 0]\nlumens = 1",
+            "[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\nlumens = -1",
+            "[[shape]]\ntype = \"sphere\"\nemission = { radiance = [1, 1, 1] }",
+        ] {
+            let err = build_static(&scene(bad), Path::new(".")).err().unwrap();
+            let text = err.to_string();
+            assert!(text.contains("light[0]") || text.contains("shape[0]"), "{text}");
         }
     }
 }

@@ -36,6 +36,87 @@ pub struct SceneDescription {
     /// An image sequence through time.
     #[serde(default)]
     pub animation: Option<AnimationDescription>,
+    /// Lamps: point and spot lights.
+    #[serde(default, rename = "light")]
+    pub lights: Vec<LightDescription>,
+}
+
+/// `[[light]]`: a lamp, `{ type = "point", position = [x, y, z], lumens = 800 }` or a spot.
+/// Its brightness is photometric: `lumens` (luminous flux, lm) or `candela` (luminous
+/// intensity, cd; a spot's on its axis), exactly one of the two; `color` is its linear
+/// Rec.709 colour, any scale (only the chromaticity counts).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+pub enum LightDescription {
+    /// An isotropic point light.
+    Point {
+        /// Position, m.
+        position: [f32; 3],
+        /// Colour (linear Rec.709).
+        #[serde(default = "default_light_color")]
+        color: [f32; 3],
+        /// Luminous flux, lm.
+        #[serde(default)]
+        lumens: Option<f32>,
+        /// Luminous intensity, cd.
+        #[serde(default)]
+        candela: Option<f32>,
+    },
+    /// A spot light (pbrt-v4's: full intensity inside `cone_angle_deg − cone_delta_deg`,
+    /// a smooth falloff to none at `cone_angle_deg`).
+    Spot {
+        /// Position, m.
+        position: [f32; 3],
+        /// The point the spot aims at, m.
+        look_at: [f32; 3],
+        /// Colour (linear Rec.709).
+        #[serde(default = "default_light_color")]
+        color: [f32; 3],
+        /// Luminous flux, lm.
+        #[serde(default)]
+        lumens: Option<f32>,
+        /// Luminous intensity on the axis, cd.
+        #[serde(default)]
+        candela: Option<f32>,
+        /// Half-angle of the cone, degrees, in (0, 90].
+        #[serde(default = "default_cone_angle")]
+        cone_angle_deg: f32,
+        /// Width of the falloff inside the cone, degrees, in [0, cone_angle_deg].
+        #[serde(default = "default_cone_delta")]
+        cone_delta_deg: f32,
+    },
+}
+
+fn default_light_color() -> [f32; 3] {
+    [1.0; 3]
+}
+
+fn default_cone_angle() -> f32 {
+    30.0
+}
+
+fn default_cone_delta() -> f32 {
+    5.0
+}
+
+/// `emission = { ... }` on a `[[shape]]` (a mesh or a plane): the surface glows like a
+/// Lambertian emitter from its front face (or both), an area light. Give `radiance`
+/// (W·m⁻²·sr⁻¹, linear Rec.709) or `luminance` (cd/m²) with an optional `color`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct EmissionDescription {
+    /// Emitted radiance, W·m⁻²·sr⁻¹.
+    #[serde(default)]
+    pub radiance: Option<[f32; 3]>,
+    /// Emitted luminance, cd/m².
+    #[serde(default)]
+    pub luminance: Option<f32>,
+    /// Colour with `luminance` (linear Rec.709).
+    #[serde(default = "default_light_color")]
+    pub color: [f32; 3],
+    /// Whether both faces emit (default: the front, counter-clockwise, face only).
+    #[serde(default)]
+    pub two_sided: bool,
 }
 
 /// `[scene]`
@@ -235,6 +316,9 @@ pub struct ShapeDescription {
     /// behind it, darkened by the synthetic objects' shadows.
     #[serde(default)]
     pub holdout: bool,
+    /// Light the surface emits (an area light), if any.
+    #[serde(default)]
+    pub emission: Option<EmissionDescription>,
 }
 
 /// Shape kinds.

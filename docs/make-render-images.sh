@@ -18,4 +18,6 @@ $h render examples/terminator.toml --overwrite
 cp out/terminator/bunny.png docs/images/render-terminator-fix.png
 $h render examples/terminator.toml --overwrite --no-terminator-fix
 cp out/terminator/bunny.png docs/images/render-terminator-nofix.png
+$h render examples/dusk-street.toml --overwrite
+cp out/dusk-street/dusk.png docs/images/render-dusk-street.png
 echo "images written to docs/images"

@@ -471,7 +471,13 @@ mod tests {
     /// filter halves the radiance at the horizon (the dark band).
     #[test]
     fn horizon_edge_keeps_the_sky_bright_down_to_the_horizon() {
-        let image = bake(&LatLong, 32, 16, |d| if d.y > 0.0 { [1.0; 3] } else { [0.0; 3] });
+        let image = bake(&LatLong, 32, 16, |d| {
+            if d.y > 0.0 {
+                [1.0; 3]
+            } else {
+                [0.0; 3]
+            }
+        });
         let (plain, _) = EnvironmentMap::new(image, ProjectionKind::LatLong).unwrap();
         let edged = plain.clone().with_horizon_edge().unwrap();
         for elevation_deg in [0.01f64, 0.3, 2.0, 5.0] {

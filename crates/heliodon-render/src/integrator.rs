@@ -27,8 +27,6 @@
 //!   scaled by the fraction of N light samples not blocked by synthetic objects.
 
 use glam::Vec3A;
-use heliodon_image::RgbImage;
-use rayon::prelude::*;
 
 use crate::bsdf::Material;
 use crate::camera::Camera;
@@ -132,20 +130,6 @@ impl Default for RenderSettings {
     }
 }
 
-/// The rendered layers.
-pub struct RenderOutput {
-    /// Composite: RGB radiance, W·m⁻²·sr⁻¹.
-    pub image: RgbImage,
-    /// Coverage of synthetic (non-holdout) objects, per pixel in [0, 1].
-    pub alpha: Vec<f32>,
-    /// Shadow matte: the factor `L_with / L_without` by which the synthetic objects change
-    /// the holdout surfaces (below 1 in shadows, 1 elsewhere), for compositing over the
-    /// original photograph by multiplication.
-    pub shadow: RgbImage,
-    /// Samples discarded because they were not finite.
-    pub discarded_samples: u64,
-}
-
 /// State of the previous path vertex, for MIS when a ray reaches a light.
 #[derive(Clone, Copy)]
 struct Previous {
@@ -157,6 +141,17 @@ struct Previous {
     /// Where the local lights were sampled from at the vertex (its shadow-ray origin), m,
     /// for the MIS weight of a ray that hits an emissive shape.
     point: Vec3A,
+}
+
+/// Where a path starts: its ray, the ray's nearest hit when the caller has already traced it
+/// (`None`: trace it here), the bounce it starts at, the vertex before it, and whether the
+/// ray comes from the camera.
+struct PathStart {
+    ray: Ray,
+    first: Option<Hit>,
+    depth: u32,
+    prev: Previous,
+    camera: bool,
 }
 
 /// Light samples drawn at a vertex ([`RenderScene::draw_direct`]).
@@ -423,19 +418,15 @@ impl RenderScene {
         sum
     }
 
-    /// Radiance along `ray` by path tracing, starting at bounce `depth`; `first` is the
-    /// ray's nearest hit when the caller has already traced it (`None`: trace it here).
-    #[allow(clippy::too_many_arguments)]
-    fn radiance(
-        &self,
-        mut ray: Ray,
-        mut first: Option<Hit>,
-        rng: &mut Rng,
-        settings: &RenderSettings,
-        mut depth: u32,
-        mut prev: Previous,
-        camera: bool,
-    ) -> Vec3A {
+    /// Radiance along a path by path tracing, from `start` on.
+    fn radiance(&self, start: PathStart, rng: &mut Rng, settings: &RenderSettings) -> Vec3A {
+        let PathStart {
+            mut ray,
+            mut first,
+            mut depth,
+            mut prev,
+            camera,
+        } = start;
         let mut l = Vec3A::ZERO;
         let mut beta = Vec3A::ONE;
         let mut is_camera = camera;
@@ -453,12 +444,9 @@ impl RenderScene {
                     } else if !settings.mis {
                         0.0
                     } else {
-                        let pdf = self.lights.pdf_li_area(
-                            i,
-                            prev.point,
-                            hit.point,
-                            hit.geometric_normal,
-                        );
+                        let pdf =
+                            self.lights
+                                .pdf_li_area(i, prev.point, hit.point, hit.geometric_normal);
                         power_heuristic(prev.pdf, pdf)
                     };
                     l += beta * le * w;
@@ -617,7 +605,14 @@ impl RenderScene {
                             upper_env: false,
                             point: s.shadow_origin,
                         };
-                        let with = self.radiance(ray, hit, rng, settings, 1, prev, false);
+                        let start = PathStart {
+                            ray,
+                            first: hit,
+                            depth: 1,
+                            prev,
+                            camera: false,
+                        };
+                        let with = self.radiance(start, rng, settings);
                         delta += bs.weight * with - lights;
                     }
                 }
@@ -662,15 +657,41 @@ impl RenderScene {
         }
     }
 
-    /// One camera sample.
-    fn camera_sample(&self, ray: Ray, rng: &mut Rng, settings: &RenderSettings) -> CameraSample {
+    /// One camera sample: what it saw, and the first surface it hit (for the film's
+    /// albedo, normal and depth layers).
+    pub(crate) fn camera_sample(
+        &self,
+        ray: Ray,
+        rng: &mut Rng,
+        settings: &RenderSettings,
+    ) -> (CameraSample, Option<FirstHit>) {
+        let hit = self.geometry.intersect(&ray);
+        let first = hit.as_ref().map(|h| FirstHit {
+            albedo: self.materials[h.shape as usize].albedo(),
+            normal: if h.shading_normal.dot(ray.dir) > 0.0 {
+                -h.shading_normal
+            } else {
+                h.shading_normal
+            },
+            depth: h.t * ray.dir.length(),
+        });
+        (self.camera_sample_seeing(ray, hit, rng, settings), first)
+    }
+
+    fn camera_sample_seeing(
+        &self,
+        ray: Ray,
+        hit: Option<Hit>,
+        rng: &mut Rng,
+        settings: &RenderSettings,
+    ) -> CameraSample {
         let camera_prev = Previous {
             pdf: 0.0,
             delta: true,
             upper_env: false,
             point: ray.origin,
         };
-        match self.geometry.intersect(&ray) {
+        match hit {
             Some(hit) if self.holdout[hit.shape as usize] => {
                 let background = self
                     .background
@@ -691,15 +712,16 @@ impl RenderScene {
                     without,
                 }
             }
-            Some(hit) => CameraSample::Object(self.radiance(
-                ray,
-                Some(hit),
-                rng,
-                settings,
-                0,
-                camera_prev,
-                true,
-            )),
+            Some(hit) => {
+                let start = PathStart {
+                    ray,
+                    first: Some(hit),
+                    depth: 0,
+                    prev: camera_prev,
+                    camera: true,
+                };
+                CameraSample::Object(self.radiance(start, rng, settings))
+            }
             None => CameraSample::Background(self.escaped(ray.dir, camera_prev, settings, true)),
         }
     }
@@ -740,7 +762,7 @@ fn bend_towards_viewer(ns: Vec3A, ng: Vec3A, wo: Vec3A) -> Vec3A {
 }
 
 /// What one camera sample saw.
-enum CameraSample {
+pub(crate) enum CameraSample {
     /// A synthetic object: its radiance.
     Object(Vec3A),
     /// The environment directly.
@@ -754,102 +776,15 @@ enum CameraSample {
     },
 }
 
-/// Per-pixel sums of the samples.
-#[derive(Default)]
-struct PixelSums {
-    direct: Vec3A,
-    alpha: f32,
-    holdout_background: Vec3A,
-    delta: Vec3A,
-    without: Vec3A,
+/// The first surface a camera ray hit, for the film's auxiliary layers.
+pub(crate) struct FirstHit {
+    /// The material's albedo ([`Material::albedo`]).
+    pub albedo: Vec3A,
+    /// Unit shading normal, world frame, facing the camera.
+    pub normal: Vec3A,
+    /// Distance from the camera, m.
+    pub depth: f32,
 }
 
-impl PixelSums {
-    fn add(&mut self, sample: CameraSample) -> bool {
-        match sample {
-            CameraSample::Object(l) if l.is_finite() => {
-                self.direct += l;
-                self.alpha += 1.0;
-            }
-            CameraSample::Background(l) if l.is_finite() => self.direct += l,
-            CameraSample::Holdout {
-                background,
-                delta,
-                without,
-            } if background.is_finite() && delta.is_finite() && without.is_finite() => {
-                self.holdout_background += background;
-                self.delta += delta;
-                self.without += without;
-            }
-            _ => return false,
-        }
-        true
-    }
-
-    /// (composite, alpha, shadow matte) averaged over `spp` samples.
-    fn resolve(&self, spp: u32) -> (Vec3A, f32, Vec3A) {
-        let k = 1.0 / spp as f32;
-        let ratio = Vec3A::select(
-            self.without.cmpgt(Vec3A::ZERO),
-            (Vec3A::ONE + self.delta / self.without).max(Vec3A::ZERO),
-            Vec3A::ONE,
-        );
-        let composite = (self.direct + self.holdout_background * ratio) * k;
-        (composite, self.alpha * k, ratio)
-    }
-}
-
-/// Renders `scene`; `progress(rows_done)` is called as rows finish.
-pub fn render(
-    scene: &RenderScene,
-    settings: &RenderSettings,
-    progress: &(dyn Fn(u32) + Sync),
-) -> RenderOutput {
-    let (w, h) = (settings.width.max(1), settings.height.max(1));
-    let spp = settings.spp.max(1);
-    let done = std::sync::atomic::AtomicU32::new(0);
-    let rows: Vec<(Vec<[f32; 7]>, u64)> = (0..h)
-        .into_par_iter()
-        .map(|y| {
-            let mut row = Vec::with_capacity(w as usize);
-            let mut discarded = 0u64;
-            for x in 0..w {
-                let pixel = u64::from(y) * u64::from(w) + u64::from(x);
-                let mut sums = PixelSums::default();
-                for sample in 0..spp {
-                    let mut rng = Rng::for_pixel_sample(settings.seed, pixel, u64::from(sample));
-                    let [jx, jy] = rng.next_2d();
-                    let dir = scene
-                        .camera
-                        .direction((x as f32 + jx) / w as f32, (y as f32 + jy) / h as f32);
-                    let ray = Ray::infinite(scene.camera.origin(), dir);
-                    if !sums.add(scene.camera_sample(ray, &mut rng, settings)) {
-                        discarded += 1;
-                    }
-                }
-                let (l, a, d) = sums.resolve(spp);
-                row.push([l.x, l.y, l.z, a, d.x, d.y, d.z]);
-            }
-            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
-            (row, discarded)
-        })
-        .collect();
-    let mut image = RgbImage::new(w, h);
-    let mut shadow = RgbImage::new(w, h);
-    let mut alpha = Vec::with_capacity((w * h) as usize);
-    let mut discarded_samples = 0;
-    for (y, (row, discarded)) in rows.into_iter().enumerate() {
-        discarded_samples += discarded;
-        for (x, p) in row.into_iter().enumerate() {
-            image.set(x as u32, y as u32, [p[0], p[1], p[2]]);
-            alpha.push(p[3]);
-            shadow.set(x as u32, y as u32, [p[4], p[5], p[6]]);
-        }
-    }
-    RenderOutput {
-        image,
-        alpha,
-        shadow,
-        discarded_samples,
-    }
-}
+pub use crate::cpu::render;
+pub use crate::film::RenderOutput;

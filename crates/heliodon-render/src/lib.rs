@@ -14,6 +14,9 @@
 //!   origins (Hanika 2021 shadow-terminator displacement, Wächter & Binder 2019 offset).
 //! - [`bvh`]: a binned-SAH bounding volume hierarchy collapsed to 4-wide nodes.
 //! - [`mesh_io`]: bounded OBJ and PLY readers.
+//! - [`integrator`]: the per-ray core (path tracing, lights, MIS), free of threads and
+//!   CPU-only types; [`film`]: pixel accumulation and layers; [`cpu`]: the multi-core
+//!   driver ([`integrator::render`]).
 //! - [`SceneGeometry`]: all shapes of a scene behind one `intersect` / `occluded` pair.
 //!   Triangles of every mesh are flattened into one BVH (with shape ids); spheres, which
 //!   are few, go into a second BVH so the triangle loop stays branch-free. Triangles are
@@ -24,6 +27,8 @@
 pub mod bsdf;
 pub mod bvh;
 pub mod camera;
+pub mod cpu;
+pub mod film;
 pub mod geometry;
 pub mod integrator;
 pub mod lights;

@@ -482,7 +482,10 @@ fn a_coarse_smooth_sphere_has_no_pixel_below_the_analytic_minimum() {
         .map(|p| p[0])
         .fold(f32::INFINITY, f32::min);
     let covered = out.alpha.iter().filter(|&&a| a > 0.0).count();
-    assert!(covered > 400, "the sphere fills part of the frame: {covered}");
+    assert!(
+        covered > 400,
+        "the sphere fills part of the frame: {covered}"
+    );
     assert!(
         darkest >= 0.95 * minimum,
         "darkest pixel {darkest}, analytic minimum {minimum} (α_max = {}°)",
@@ -586,6 +589,44 @@ fn an_emissive_square_lights_the_plane_by_its_configuration_factor() {
             &|_| {},
         );
         let m = mean(&out);
-        assert!((m[1] / want - 1.0).abs() < 0.01, "MIS {mis}: {m:?} vs {want}");
+        assert!(
+            (m[1] / want - 1.0).abs() < 0.01,
+            "MIS {mis}: {m:?} vs {want}"
+        );
     }
+}
+
+/// The film's auxiliary layers: a camera 10 m from a unit sphere of albedo 0.8 sees, at the
+/// centre pixels, albedo 0.8, a normal facing the camera (+z) and depth ≈ 9 m; where it
+/// sees the sky, albedo and normal 0 and depth infinite.
+#[test]
+fn the_film_writes_albedo_normal_and_depth_layers() {
+    let camera =
+        Camera::look_at(Vec3A::new(0.0, 0.0, 10.0), Vec3A::ZERO, Vec3A::Y, 12.0, 1.0).unwrap();
+    let scene = RenderScene {
+        geometry: SceneGeometry::new(vec![Shape::Sphere(Sphere::new(Vec3A::ZERO, 1.0).unwrap())])
+            .unwrap(),
+        materials: vec![diffuse(0.8)],
+        holdout: vec![false],
+        camera,
+        environment: Some(uniform_sky([1.0; 3])),
+        background: None,
+        sun: None,
+        lights: LocalLights::default(),
+    };
+    let out = render(&scene, &settings(4), &|_| {});
+    let (cx, cy) = (3, 3);
+    let i = (cy * 8 + cx) as usize;
+    assert!((out.albedo.get(cx, cy)[1] - 0.8).abs() < 1e-6);
+    let n = out.normal.get(cx, cy);
+    assert!(
+        n[2] > 0.97 && (Vec3A::from(n).length() - 1.0).abs() < 1e-4,
+        "{n:?}"
+    );
+    // The 12° view spans ±1.05 m at 10 m: centre pixels hit the sphere 9.0–9.1 m away.
+    assert!((9.0..9.2).contains(&out.depth[i]), "{}", out.depth[i]);
+    // A corner pixel sees only the sky.
+    assert_eq!(out.albedo.get(0, 0), [0.0; 3]);
+    assert_eq!(out.normal.get(0, 0), [0.0; 3]);
+    assert_eq!(out.depth[0], f32::INFINITY);
 }

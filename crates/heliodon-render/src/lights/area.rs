@@ -174,7 +174,12 @@ mod tests {
         });
         let want = light.power();
         assert!((want.x - std::f32::consts::PI * 3.0 * 0.4).abs() < 1e-4);
-        assert!((flux / want - Vec3A::ONE).abs().max_element() < 0.02, "{flux} vs {want}");
-        assert!(light.sample_li(Vec3A::new(0.0, 1.5, -1.0), 0.5, [0.5, 0.5]).is_none());
+        assert!(
+            (flux / want - Vec3A::ONE).abs().max_element() < 0.02,
+            "{flux} vs {want}"
+        );
+        assert!(light
+            .sample_li(Vec3A::new(0.0, 1.5, -1.0), 0.5, [0.5, 0.5])
+            .is_none());
     }
 }

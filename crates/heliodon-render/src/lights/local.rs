@@ -151,7 +151,9 @@ impl LocalLights {
     /// (geometric normal `ng`) of area light `i`, for MIS weights of rays that hit it.
     pub fn pdf_li_area(&self, i: usize, p: Vec3A, point: Vec3A, ng: Vec3A) -> f32 {
         match self.lights.get(i) {
-            Some(LocalLight::Area { light, .. }) => self.probability(i) * light.pdf_li(p, point, ng),
+            Some(LocalLight::Area { light, .. }) => {
+                self.probability(i) * light.pdf_li(p, point, ng)
+            }
             _ => 0.0,
         }
     }
@@ -189,6 +191,8 @@ mod tests {
             }
         }
         assert_eq!(picked_bright, 750);
-        assert!(LocalLights::default().sample_li(Vec3A::ZERO, 0.5, [0.5; 3]).is_none());
+        assert!(LocalLights::default()
+            .sample_li(Vec3A::ZERO, 0.5, [0.5; 3])
+            .is_none());
     }
 }

@@ -63,15 +63,25 @@ mod tests {
     fn point_light_power_matches_its_flux() {
         let light = PointLight {
             position: Vec3A::new(0.3, 1.0, -0.2),
-            intensity: rgb_from_candela(Vec3A::new(1.0, 0.8, 0.6), 1000.0 / (4.0 * std::f32::consts::PI)),
+            intensity: rgb_from_candela(
+                Vec3A::new(1.0, 0.8, 0.6),
+                1000.0 / (4.0 * std::f32::consts::PI),
+            ),
         };
-        let flux = flux_through_sphere(light.position + Vec3A::new(0.1, -0.2, 0.05), 3.0, 40_000, |p, _| {
-            light.sample_li(p)
-        });
+        let flux = flux_through_sphere(
+            light.position + Vec3A::new(0.1, -0.2, 0.05),
+            3.0,
+            40_000,
+            |p, _| light.sample_li(p),
+        );
         let want = light.power();
-        assert!((flux / want - Vec3A::ONE).abs().max_element() < 0.01, "{flux} vs {want}");
+        assert!(
+            (flux / want - Vec3A::ONE).abs().max_element() < 0.01,
+            "{flux} vs {want}"
+        );
         let i = light.intensity;
-        let lumens = 683.0 * (0.2126 * i.x + 0.7152 * i.y + 0.0722 * i.z) * 4.0 * std::f32::consts::PI;
+        let lumens =
+            683.0 * (0.2126 * i.x + 0.7152 * i.y + 0.0722 * i.z) * 4.0 * std::f32::consts::PI;
         assert!((lumens / 1000.0 - 1.0).abs() < 1e-5, "{lumens}");
     }
 }

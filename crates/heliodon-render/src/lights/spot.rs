@@ -110,7 +110,10 @@ mod tests {
             light.sample_li(p)
         });
         let want = light.power();
-        assert!((flux / want - Vec3A::ONE).abs().max_element() < 0.015, "{flux} vs {want}");
+        assert!(
+            (flux / want - Vec3A::ONE).abs().max_element() < 0.015,
+            "{flux} vs {want}"
+        );
         assert!(light.sample_li(Vec3A::new(0.0, 3.0, 0.0)).is_none());
         let omega = SpotLight::effective_solid_angle(40f32.to_radians(), 15f32.to_radians());
         assert!((light.power().x / 30.0 / omega - 1.0).abs() < 1e-5);

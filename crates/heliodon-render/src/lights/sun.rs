@@ -68,11 +68,8 @@ impl SunDisk {
         }
         // Mean of the piecewise-linear profile over s ∈ [0, 1] (the trapezoidal rule is
         // exact for it).
-        let mean = table
-            .windows(2)
-            .map(|w| 0.5 * (w[0] + w[1]))
-            .sum::<Vec3A>()
-            / (LIMB_NODES - 1) as f32;
+        let mean =
+            table.windows(2).map(|w| 0.5 * (w[0] + w[1])).sum::<Vec3A>() / (LIMB_NODES - 1) as f32;
         if mean.is_finite() && mean.min_element() > 0.0 {
             for node in &mut table {
                 *node /= mean;
@@ -101,7 +98,11 @@ impl SunDisk {
     /// irradiance at normal incidence over the scene's disk, `π r² L̄ Ω` (pbrt-v4,
     /// `DistantLight::Phi`).
     pub fn power(&self, scene_radius_m: f32) -> Vec3A {
-        std::f32::consts::PI * scene_radius_m * scene_radius_m * self.radiance * self.solid_angle_sr()
+        std::f32::consts::PI
+            * scene_radius_m
+            * scene_radius_m
+            * self.radiance
+            * self.solid_angle_sr()
     }
 
     /// Radiance at cosine `cos_theta` from the disk's centre (inside the disk).
@@ -218,7 +219,10 @@ mod tests {
             q += sun.eval(dir) * std::f32::consts::TAU * theta.sin() * (radius / steps as f32);
         }
         let want = sun.radiance() * sun.solid_angle_sr();
-        assert!(((q / want) - Vec3A::ONE).abs().max_element() < 2e-3, "{q} vs {want}");
+        assert!(
+            ((q / want) - Vec3A::ONE).abs().max_element() < 2e-3,
+            "{q} vs {want}"
+        );
     }
 
     /// The Sun's observed limb darkening: at μ = 0.5 the visible intensity is about 0.7 of
@@ -233,7 +237,10 @@ mod tests {
         let half_mu = profile(0.75f64.sqrt());
         let limb = profile(0.99);
         let ratio = |c: usize, p: [f64; 3]| p[c] / centre[c];
-        assert!((0.62..0.8).contains(&ratio(1, half_mu)), "{half_mu:?} / {centre:?}");
+        assert!(
+            (0.62..0.8).contains(&ratio(1, half_mu)),
+            "{half_mu:?} / {centre:?}"
+        );
         assert!(ratio(2, half_mu) < ratio(1, half_mu) && ratio(1, half_mu) < ratio(0, half_mu));
         for c in 0..3 {
             assert!(ratio(c, limb) < 0.65, "{limb:?} / {centre:?}");

@@ -17,8 +17,8 @@ use heliodon_sky::sun::{default_delta_t_s, position, Algorithm, Observer};
 use heliodon_sky::{SkyModelKind, SkyParams};
 
 use super::description::{
-    EmissionDescription, LightDescription, MaterialDescription, ScaleDescription,
-    SceneDescription, ShapeDescription, ShapeKind,
+    EmissionDescription, LightDescription, MaterialDescription, ScaleDescription, SceneDescription,
+    ShapeDescription, ShapeKind,
 };
 use crate::bsdf::conductor::RoughConductor;
 use crate::bsdf::dielectric::SmoothDielectric;
@@ -225,7 +225,12 @@ pub fn build_static(desc: &SceneDescription, base: &Path) -> Result<StaticScene,
     let mut local = Vec::new();
     for (i, s) in desc.shapes.iter().enumerate() {
         if let Some(e) = &s.emission {
-            local.push(area_light(&format!("shape[{i}].emission"), e, &shapes[i], i)?);
+            local.push(area_light(
+                &format!("shape[{i}].emission"),
+                e,
+                &shapes[i],
+                i,
+            )?);
         }
     }
     for (i, l) in desc.lights.iter().enumerate() {
@@ -325,8 +330,7 @@ fn lamp(key: &str, l: &LightDescription) -> Result<LocalLight, BuildError> {
         }
     };
     // Luminous intensity (cd) from lumens or candela, over the light's effective solid angle.
-    let candela = |lumens: Option<f32>, candela: Option<f32>, omega: f32| match (lumens, candela)
-    {
+    let candela = |lumens: Option<f32>, candela: Option<f32>, omega: f32| match (lumens, candela) {
         (Some(lm), None) => Ok(photometric(&format!("{key}.lumens"), lm, "lm")? / omega),
         (None, Some(cd)) => photometric(&format!("{key}.candela"), cd, "cd"),
         _ => Err(invalid(
@@ -600,11 +604,13 @@ pub fn build_lights(
             let band_rad = 2.0 * std::f32::consts::PI / (SKY_MAP_WIDTH / 2) as f32;
             let model: std::sync::Arc<dyn heliodon_sky::SkyModel> = model.into();
             let band_model = model.clone();
-            let light = EnvironmentLight::new(EnvironmentSampler::new(map))
-                .with_horizon_band(band_rad, move |d| {
+            let light = EnvironmentLight::new(EnvironmentSampler::new(map)).with_horizon_band(
+                band_rad,
+                move |d| {
                     let rgb = band_model.rgb_radiance(d.as_dvec3());
                     Vec3A::new(rgb[0] as f32, rgb[1] as f32, rgb[2] as f32)
-                });
+                },
+            );
             (Some(light), Some(sun_radiance))
         }
     };
@@ -744,7 +750,10 @@ mod tests {
         ] {
             let err = build_static(&scene(bad), Path::new(".")).err().unwrap();
             let text = err.to_string();
-            assert!(text.contains("light[0]") || text.contains("shape[0]"), "{text}");
+            assert!(
+                text.contains("light[0]") || text.contains("shape[0]"),
+                "{text}"
+            );
         }
     }
 }

@@ -28,6 +28,7 @@ pub mod bsdf;
 pub mod bvh;
 pub mod camera;
 pub mod cpu;
+pub mod denoise;
 pub mod film;
 pub mod geometry;
 pub mod integrator;

@@ -1,0 +1,161 @@
+//! A denoiser for rendered frames, guided by the film's albedo, normal and depth layers:
+//! the edge-avoiding à-trous wavelet filter of Dammertz, Sewtz, Hanika and Lensch 2010
+//! ("Edge-Avoiding À-Trous Wavelet Transform for fast Global Illumination Filtering",
+//! HPG 2010): `iterations` passes of the 5 × 5 B3-spline kernel `[1, 4, 6, 4, 1] / 16`
+//! with holes (taps `2ⁱ` pixels apart in pass i), each tap weighted by how much its
+//! colour, normal, depth and albedo agree with the centre's (Eq. 2–5 there, the colour
+//! weight's σ halved every pass; depth compared with what its screen-space gradient
+//! predicts, as SVGF does). As in Schied et al. 2017 (SVGF, HPG 2017, §4.1) the
+//! filter smooths the image divided by the albedo (the incident light, free of texture)
+//! and multiplies the albedo back, so material edges stay sharp. Pixels that see no
+//! surface (the sky) are left as they are and take no part.
+//!
+//! The filter is biased (it blurs what it cannot tell from noise); it serves previews and
+//! animations that need clean frames fast. Nothing here depends on threads.
+
+use glam::Vec3A;
+use heliodon_image::RgbImage;
+
+use crate::film::RenderOutput;
+
+/// Settings of [`denoise`]. The defaults suit 4–64 spp frames.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DenoiseOptions {
+    /// Passes (the filter's footprint is `4 · (2^passes − 1) + 1` pixels wide).
+    pub iterations: u32,
+    /// Colour weight σ on the relative luminance difference of the demodulated image,
+    /// halved every pass.
+    pub sigma_colour: f32,
+    /// Normal weight σ on `‖n_p − n_q‖`.
+    pub sigma_normal: f32,
+    /// Depth tolerance, relative: a tap whose depth differs from the centre's by what the
+    /// local depth gradient predicts plus `sigma_depth · d_p` has weight `e⁻¹`.
+    pub sigma_depth: f32,
+    /// Albedo weight σ on `‖a_p − a_q‖`.
+    pub sigma_albedo: f32,
+}
+
+impl Default for DenoiseOptions {
+    fn default() -> Self {
+        Self {
+            iterations: 5,
+            sigma_colour: 1.0,
+            sigma_normal: 0.3,
+            sigma_depth: 0.03,
+            sigma_albedo: 0.1,
+        }
+    }
+}
+
+/// B3-spline taps.
+const KERNEL: [f32; 5] = [1.0 / 16.0, 1.0 / 4.0, 3.0 / 8.0, 1.0 / 4.0, 1.0 / 16.0];
+
+/// Below this an albedo channel is treated as black: the pixel's light is not demodulated.
+const MIN_ALBEDO: f32 = 1e-3;
+
+fn luminance(c: Vec3A) -> f32 {
+    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
+}
+
+/// The denoised composite of `frame` (same size; the other layers are the guides).
+pub fn denoise(frame: &RenderOutput, options: &DenoiseOptions) -> RgbImage {
+    let (w, h) = (frame.image.width(), frame.image.height());
+    let n = (w * h) as usize;
+    let at = |img: &RgbImage, i: usize| Vec3A::from(img.get(i as u32 % w, i as u32 / w));
+    let albedo: Vec<Vec3A> = (0..n).map(|i| at(&frame.albedo, i)).collect();
+    let normal: Vec<Vec3A> = (0..n).map(|i| at(&frame.normal, i)).collect();
+    let surface: Vec<bool> = (0..n)
+        .map(|i| frame.depth.get(i).is_some_and(|d| d.is_finite()))
+        .collect();
+    let demodulate =
+        |c: Vec3A, a: Vec3A| Vec3A::select(a.cmpgt(Vec3A::splat(MIN_ALBEDO)), c / a, c);
+    // Screen-space depth gradient (central differences over surface neighbours), so that a
+    // tilted plane's depth change across the kernel is not taken for an edge (Schied et
+    // al. 2017, Eq. 3: `|z_p − z_q| / (σ_z |∇z · (p − q)| + ε)`).
+    let depth_at = |x: i64, y: i64| -> Option<f32> {
+        if x < 0 || y < 0 || x >= i64::from(w) || y >= i64::from(h) {
+            return None;
+        }
+        let i = (y * i64::from(w) + x) as usize;
+        surface[i].then(|| frame.depth[i])
+    };
+    let gradient: Vec<[f32; 2]> = (0..n)
+        .map(|i| {
+            let (x, y) = ((i as u32 % w) as i64, (i as u32 / w) as i64);
+            let d = |a: Option<f32>, b: Option<f32>, span: f32| match (a, b) {
+                (Some(a), Some(b)) => (a - b).abs() / span,
+                _ => 0.0,
+            };
+            let centre = depth_at(x, y);
+            let gx = d(depth_at(x + 1, y), depth_at(x - 1, y), 2.0)
+                .max(d(depth_at(x + 1, y), centre, 1.0).min(d(centre, depth_at(x - 1, y), 1.0)));
+            let gy = d(depth_at(x, y + 1), depth_at(x, y - 1), 2.0)
+                .max(d(depth_at(x, y + 1), centre, 1.0).min(d(centre, depth_at(x, y - 1), 1.0)));
+            [gx, gy]
+        })
+        .collect();
+    let mut light: Vec<Vec3A> = (0..n)
+        .map(|i| demodulate(at(&frame.image, i), albedo[i]))
+        .collect();
+    let mut next = light.clone();
+    for pass in 0..options.iterations.min(12) {
+        let step = 1i64 << pass;
+        let sigma_c = options.sigma_colour.max(1e-6) / (1u32 << pass) as f32;
+        for y in 0..i64::from(h) {
+            for x in 0..i64::from(w) {
+                let p = (y * i64::from(w) + x) as usize;
+                if !surface[p] {
+                    continue;
+                }
+                let (cp, np, ap, dp) = (light[p], normal[p], albedo[p], frame.depth[p]);
+                let lp = luminance(cp);
+                let mut sum = Vec3A::ZERO;
+                let mut weight = 0.0;
+                for (ky, hy) in KERNEL.iter().enumerate() {
+                    let qy = y + (ky as i64 - 2) * step;
+                    if !(0..i64::from(h)).contains(&qy) {
+                        continue;
+                    }
+                    for (kx, hx) in KERNEL.iter().enumerate() {
+                        let qx = x + (kx as i64 - 2) * step;
+                        if !(0..i64::from(w)).contains(&qx) {
+                            continue;
+                        }
+                        let q = (qy * i64::from(w) + qx) as usize;
+                        if !surface[q] {
+                            continue;
+                        }
+                        let lq = luminance(light[q]);
+                        let dc = (lp - lq).abs() / (0.5 * (lp + lq)).max(1e-6);
+                        let dn = (np - normal[q]).length();
+                        let (ox, oy) = ((qx - x) as f32, (qy - y) as f32);
+                        let expected = (gradient[p][0] * ox).abs() + (gradient[p][1] * oy).abs();
+                        let dd = (dp - frame.depth[q]).abs()
+                            / (expected + options.sigma_depth * dp).max(1e-6);
+                        let da = (ap - albedo[q]).length();
+                        let e = (dc / sigma_c).powi(2)
+                            + (dn / options.sigma_normal.max(1e-6)).powi(2)
+                            + dd
+                            + (da / options.sigma_albedo.max(1e-6)).powi(2);
+                        let k = hx * hy * (-e).exp();
+                        sum += k * light[q];
+                        weight += k;
+                    }
+                }
+                next[p] = if weight > 0.0 { sum / weight } else { cp };
+            }
+        }
+        std::mem::swap(&mut light, &mut next);
+    }
+    let mut out = RgbImage::new(w, h);
+    for i in 0..n {
+        let a = albedo[i];
+        let c = if surface[i] {
+            Vec3A::select(a.cmpgt(Vec3A::splat(MIN_ALBEDO)), light[i] * a, light[i])
+        } else {
+            at(&frame.image, i)
+        };
+        out.set(i as u32 % w, i as u32 / w, c.to_array());
+    }
+    out
+}

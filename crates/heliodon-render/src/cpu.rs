@@ -8,40 +8,115 @@ use crate::geometry::Ray;
 use crate::integrator::{RenderScene, RenderSettings};
 use crate::rng::Rng;
 
+/// Adaptive sampling: every pixel takes `batch` samples at a time, up to the settings'
+/// `spp`, and stops once its mean is known well enough: the standard error of its mean
+/// luminance (from the samples' variance) at most `relative_error` of the mean, or of
+/// `floor` for pixels darker than it (Pharr, Jakob & Humphreys, *Physically Based
+/// Rendering*, 4th ed., §2.1.5 on estimating the variance of a Monte Carlo estimate).
+/// Stopping on the estimated error biases a pixel slightly towards the values that ended
+/// it; a pixel never stops before two batches.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdaptiveSampling {
+    /// Samples per pixel between checks, ≥ 1.
+    pub batch: u32,
+    /// Target standard error of a pixel's mean luminance, relative to it.
+    pub relative_error: f32,
+    /// Luminance below which the target is `relative_error · floor`, W·m⁻²·sr⁻¹.
+    pub floor: f32,
+}
+
+impl Default for AdaptiveSampling {
+    fn default() -> Self {
+        Self {
+            batch: 8,
+            relative_error: 0.01,
+            floor: 1e-3,
+        }
+    }
+}
+
 /// Renders `scene`; `progress(rows_done)` is called as rows finish.
 pub fn render(
     scene: &RenderScene,
     settings: &RenderSettings,
     progress: &(dyn Fn(u32) + Sync),
 ) -> RenderOutput {
+    render_pixels(scene, settings, None, progress).0
+}
+
+/// Renders `scene` with adaptive sampling (`settings.spp` is the most a pixel takes); also
+/// returns the samples each pixel took, row-major.
+pub fn render_adaptive(
+    scene: &RenderScene,
+    settings: &RenderSettings,
+    adaptive: &AdaptiveSampling,
+    progress: &(dyn Fn(u32) + Sync),
+) -> (RenderOutput, Vec<u32>) {
+    render_pixels(scene, settings, Some(adaptive), progress)
+}
+
+fn render_pixels(
+    scene: &RenderScene,
+    settings: &RenderSettings,
+    adaptive: Option<&AdaptiveSampling>,
+    progress: &(dyn Fn(u32) + Sync),
+) -> (RenderOutput, Vec<u32>) {
     let (w, h) = (settings.width.max(1), settings.height.max(1));
     let spp = settings.spp.max(1);
+    let batch = adaptive.map_or(spp, |a| a.batch.max(1));
     let done = std::sync::atomic::AtomicU32::new(0);
     let rows: Vec<_> = (0..h)
         .into_par_iter()
         .map(|y| {
             let mut row = Vec::with_capacity(w as usize);
+            let mut counts = Vec::with_capacity(w as usize);
             let mut discarded = 0u64;
             for x in 0..w {
                 let pixel = u64::from(y) * u64::from(w) + u64::from(x);
                 let mut sums = PixelSums::default();
-                for sample in 0..spp {
-                    let mut rng = Rng::for_pixel_sample(settings.seed, pixel, u64::from(sample));
-                    let [jx, jy] = rng.next_2d();
-                    let dir = scene
-                        .camera
-                        .direction((x as f32 + jx) / w as f32, (y as f32 + jy) / h as f32);
-                    let ray = Ray::infinite(scene.camera.origin(), dir);
-                    let (seen, first) = scene.camera_sample(ray, &mut rng, settings);
-                    if !sums.add(seen, first) {
-                        discarded += 1;
+                let (mut n, mut sum, mut sum_sq) = (0u32, 0.0f64, 0.0f64);
+                while n < spp {
+                    for sample in n..(n + batch).min(spp) {
+                        let mut rng =
+                            Rng::for_pixel_sample(settings.seed, pixel, u64::from(sample));
+                        let [jx, jy] = rng.next_2d();
+                        let dir = scene
+                            .camera
+                            .direction((x as f32 + jx) / w as f32, (y as f32 + jy) / h as f32);
+                        let ray = Ray::infinite(scene.camera.origin(), dir);
+                        let (seen, first) = scene.camera_sample(ray, &mut rng, settings);
+                        let y = f64::from(seen.luminance());
+                        if sums.add(seen, first) {
+                            sum += y;
+                            sum_sq += y * y;
+                        } else {
+                            discarded += 1;
+                        }
+                        n += 1;
+                    }
+                    if let Some(a) = adaptive {
+                        if n >= 2 * batch && converged(n, sum, sum_sq, a) {
+                            break;
+                        }
                     }
                 }
-                row.push(sums.resolve(spp));
+                row.push(sums.resolve(n));
+                counts.push(n);
             }
             progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
-            (row, discarded)
+            ((row, discarded), counts)
         })
         .collect();
-    assemble(w, h, rows)
+    let (rows, counts): (Vec<_>, Vec<_>) = rows.into_iter().unzip();
+    (assemble(w, h, rows), counts.concat())
+}
+
+/// Whether `n` samples of luminance sum `sum` and square sum `sum_sq` know their mean to
+/// the target ([`AdaptiveSampling`]).
+fn converged(n: u32, sum: f64, sum_sq: f64, a: &AdaptiveSampling) -> bool {
+    let n = f64::from(n);
+    let mean = sum / n;
+    let variance = ((sum_sq - n * mean * mean) / (n - 1.0)).max(0.0);
+    let standard_error = (variance / n).sqrt();
+    standard_error <= f64::from(a.relative_error) * mean.abs().max(f64::from(a.floor))
 }

@@ -776,6 +776,21 @@ pub(crate) enum CameraSample {
     },
 }
 
+impl CameraSample {
+    /// Rec.709 luminance of what the sample adds to the composite (for a holdout, the
+    /// background changed by this sample's difference), W·m⁻²·sr⁻¹, for per-pixel
+    /// variance estimates.
+    pub(crate) fn luminance(&self) -> f32 {
+        let c = match self {
+            CameraSample::Object(l) | CameraSample::Background(l) => *l,
+            CameraSample::Holdout {
+                background, delta, ..
+            } => *background + *delta,
+        };
+        0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
+    }
+}
+
 /// The first surface a camera ray hit, for the film's auxiliary layers.
 pub(crate) struct FirstHit {
     /// The material's albedo ([`Material::albedo`]).
@@ -786,5 +801,5 @@ pub(crate) struct FirstHit {
     pub depth: f32,
 }
 
-pub use crate::cpu::render;
+pub use crate::cpu::{render, render_adaptive, AdaptiveSampling};
 pub use crate::film::RenderOutput;

@@ -717,3 +717,57 @@ fn the_denoiser_removes_noise_without_adding_error() {
     assert!((mean_of(&d) / mean_of(&out.image) - 1.0).abs() < 2e-3);
     assert!(rms(&d, &exact) < 0.5 * rms(&out.image, &exact));
 }
+
+/// Adaptive sampling spends samples where the noise is: on the sunlit sphere and plane
+/// under a constant sky, sky pixels (no variance) stop after two batches while shaded ones
+/// go on; the image's mean stays within 1 % of the uniform render's at the most samples,
+/// with fewer samples in all.
+#[test]
+fn adaptive_sampling_stops_converged_pixels() {
+    use heliodon_render::integrator::{render_adaptive, AdaptiveSampling};
+    let camera = Camera::look_at(
+        Vec3A::new(0.0, 1.0, 5.0),
+        Vec3A::new(0.0, 1.2, 0.0),
+        Vec3A::Y,
+        40.0,
+        1.0,
+    )
+    .unwrap();
+    let scene = RenderScene {
+        geometry: SceneGeometry::new(vec![
+            ground(100.0),
+            Shape::Sphere(Sphere::new(Vec3A::new(0.0, 0.7, 0.0), 0.7).unwrap()),
+        ])
+        .unwrap(),
+        materials: vec![diffuse(0.4), diffuse(0.8)],
+        holdout: vec![false, false],
+        camera,
+        environment: Some(uniform_sky([0.3, 0.4, 0.6])),
+        background: None,
+        sun: Some(SunDisk::from_irradiance(
+            Vec3A::new(0.5, 0.8, 0.3).normalize(),
+            0.0047,
+            Vec3A::splat(5.0),
+        )),
+        lights: LocalLights::default(),
+    };
+    let s = RenderSettings {
+        width: 24,
+        height: 24,
+        ..settings(128)
+    };
+    let adaptive = AdaptiveSampling {
+        batch: 8,
+        relative_error: 0.02,
+        floor: 1e-3,
+    };
+    let (out, counts) = render_adaptive(&scene, &s, &adaptive, &|_| {});
+    let uniform = render(&scene, &s, &|_| {});
+    // The top row sees only the sky.
+    assert!(counts[..24].iter().all(|&n| n == 16), "{:?}", &counts[..24]);
+    assert!(counts.iter().any(|&n| n > 32), "{counts:?}");
+    let total: u32 = counts.iter().sum();
+    assert!(total < 128 * 24 * 24 / 2, "{total}");
+    let (a, b) = (mean(&out), mean(&uniform));
+    assert!((a[1] / b[1] - 1.0).abs() < 0.01, "{a:?} vs {b:?}");
+}

@@ -76,7 +76,8 @@ fn render_pixels(
                 let mut sums = PixelSums::default();
                 let (mut n, mut sum, mut sum_sq) = (0u32, 0.0f64, 0.0f64);
                 while n < spp {
-                    for sample in n..(n + batch).min(spp) {
+                    let end = (n + batch).min(spp);
+                    for sample in n..end {
                         let mut rng =
                             Rng::for_pixel_sample(settings.seed, pixel, u64::from(sample));
                         let [jx, jy] = rng.next_2d();
@@ -92,8 +93,8 @@ fn render_pixels(
                         } else {
                             discarded += 1;
                         }
-                        n += 1;
                     }
+                    n = end;
                     if let Some(a) = adaptive {
                         if n >= 2 * batch && converged(n, sum, sum_sq, a) {
                             break;

@@ -147,9 +147,9 @@ impl TablesCache {
         let expected = HEADER_BYTES + 4 * (t_len + m_len) + 8;
         // One handle, at most one byte more than expected: the length check and the data
         // come from the same file, and an oversized file costs no more than a right one.
-        let file = match fs::File::open(&path) {
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => return Err(format!("{}: {e}", path.display())),
+        let file = match heliodon_fs::open_regular(&path) {
+            Err(heliodon_fs::FsError::NotFound { .. }) => return Ok(None),
+            Err(e) => return Err(e.to_string()),
             Ok(f) => f,
         };
         let mut bytes = Vec::new();

@@ -12,6 +12,11 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 #[derive(Debug, Parser)]
 #[command(name = "heliodon", version, about, long_about = None)]
 pub struct Cli {
+    /// Memory budget for one job, MiB (film, meshes, BVH, merge samples, sky renders, tone
+    /// mapping); a job estimated to need more is refused before it allocates. Default 4096,
+    /// or $HELIODON_MAX_MEMORY_MIB.
+    #[arg(long, global = true)]
+    pub max_memory_mib: Option<u64>,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,

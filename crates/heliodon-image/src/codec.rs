@@ -30,7 +30,6 @@
 //! scale is written back; a 16-bit PNG stays 16-bit. Radiance `PRIMARIES` other than Rec.709
 //! are converted to Rec.709 by the decoder ([`crate::codecs::rgbe`]), so they are not written.
 
-use std::fs::File;
 use std::io::{BufRead, BufReader, Seek, Write};
 use std::path::Path;
 
@@ -227,7 +226,7 @@ pub fn read_with(
 ) -> Result<Decoded, ImageError> {
     let path = path.as_ref();
     let format = Format::from_path(path)?;
-    let mut reader = BufReader::new(File::open(path)?);
+    let mut reader = BufReader::new(heliodon_fs::open_regular(path)?);
     match format {
         Format::Rgbe => Rgbe::decode(&mut reader, limits, &options.rgbe),
         Format::Exr => Exr::decode(&mut reader, limits, &()),

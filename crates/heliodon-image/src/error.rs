@@ -84,6 +84,10 @@ pub enum ImageError {
         /// The domain it must lie in.
         reason: &'static str,
     },
+    /// An input file is missing, not a regular file (a FIFO, device, directory) or too large.
+    /// The message leaves out the path, which callers name (as for decoding errors).
+    #[error("{}", .0.reason())]
+    File(#[from] heliodon_fs::FsError),
     /// An I/O error.
     #[error(transparent)]
     Io(#[from] std::io::Error),

@@ -1,7 +1,7 @@
 //! Times through a day from sunrise to sunset: the frames of a sky (and later a render)
 //! sequence, "the sun rising in front of the bunny and setting behind it".
 
-use chrono::{DateTime, Duration, FixedOffset, NaiveDate, NaiveTime, TimeZone};
+use chrono::{DateTime, Datelike, Duration, FixedOffset, NaiveDate, NaiveTime, TimeZone};
 
 use crate::sun::{position, Algorithm, Observer, SunError};
 
@@ -78,10 +78,16 @@ pub fn daylight_above(
             value_deg: elevation_rad.to_degrees(),
         });
     }
+    // Near the ends of the calendar's range (chrono: years ±262 142) the day or the next
+    // midnight may not be representable: an error, not a panic.
+    let out_of_range = || SunError::Year { year: date.year() };
     let midnight = offset
         .from_local_datetime(&date.and_time(NaiveTime::MIN))
         .single()
-        .expect("a fixed offset maps every local time to one instant");
+        .ok_or_else(out_of_range)?;
+    midnight
+        .checked_add_signed(Duration::days(1))
+        .ok_or_else(out_of_range)?;
     // Elevation above the threshold, so that every crossing is a sign change.
     let elevation = |t: DateTime<FixedOffset>| -> Result<f64, SunError> {
         Ok(std::f64::consts::FRAC_PI_2
@@ -195,6 +201,18 @@ fn spread(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_day_at_the_end_of_the_calendar_is_an_error_not_a_panic() {
+        // chrono's last day; its next midnight (and, 12 h west, its own) cannot be represented.
+        let obs = Observer::new(0.0, (-179f64).to_radians()).unwrap();
+        let offset = FixedOffset::west_opt(12 * 3600).unwrap();
+        let date = NaiveDate::MAX;
+        assert!(matches!(
+            daylight(&obs, date, offset, Algorithm::Lecture, 69.0),
+            Err(SunError::Year { .. })
+        ));
+    }
 
     #[test]
     fn copenhagen_midsummer_sunrise_and_sunset() {

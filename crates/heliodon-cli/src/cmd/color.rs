@@ -2,7 +2,6 @@
 
 use std::path::Path;
 
-use anyhow::Context;
 use heliodon_color::planck;
 use heliodon_color::rgb::xyz_to_linear_srgb;
 use heliodon_color::spectrum::SampledSpectrum;
@@ -17,8 +16,9 @@ pub fn blackbody(kelvin: f64, json: bool) -> anyhow::Result<()> {
 }
 
 pub fn spectrum(file: &Path, json: bool) -> anyhow::Result<()> {
+    // A bounded read of a regular file: /dev/zero or a FIFO is refused, not read forever.
     let text =
-        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+        heliodon_fs::read_to_string(file, heliodon_fs::MAX_TEXT_BYTES).map_err(input_error)?;
     let spectrum = SampledSpectrum::from_csv(&text)
         .map_err(|e| input_error(format!("{}: {e}", file.display())))?;
     report(&spectrum, &file.display().to_string(), json)

@@ -62,12 +62,11 @@ pub fn day_frames(
         Observer::new(latitude_rad(lat_deg)?, longitude_rad(lon_deg)?).map_err(input_error)?;
     let date = parse_date("--date", date)?;
     let offset = parse_offset(utc_offset, lon_deg)?;
+    // At the ends of the calendar (years ±262 142) noon at the offset may not exist.
     let noon = date
         .and_hms_opt(12, 0, 0)
-        .expect("noon exists")
-        .and_local_timezone(offset)
-        .single()
-        .expect("fixed offsets are unambiguous");
+        .and_then(|noon| noon.and_local_timezone(offset).single())
+        .ok_or_else(|| input_error(format!("--date {date} is outside the calendar's range")))?;
     let (start, end) = daylight_above(
         &observer,
         date,

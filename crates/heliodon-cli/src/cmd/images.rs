@@ -35,10 +35,9 @@ pub fn limits(args: &LimitArgs) -> anyhow::Result<Limits> {
 
 /// Reads an image; malformed or over-limit files are input errors (exit 2).
 fn load(path: &Path, limits: &Limits, options: &ReadOptions) -> anyhow::Result<Decoded> {
+    // What the path is comes first: "/tmp is a directory", not "no extension".
+    heliodon_fs::check_regular(path).map_err(input_error)?;
     Format::from_path(path).map_err(input_error)?;
-    if !path.is_file() {
-        return Err(input_error(format!("{}: no such file", path.display())));
-    }
     read_with(path, limits, options).map_err(|e| input_error(format!("{}: {e}", path.display())))
 }
 

@@ -14,7 +14,7 @@ use heliodon_render::integrator::{
     render, EnvironmentEstimator, HoldoutMode, RenderScene, RenderSettings,
 };
 use heliodon_render::scene::build::{build_lights, build_static, parse_time};
-use heliodon_render::scene::description::{parse, SceneDescription};
+use heliodon_render::scene::description::{read as read_scene, SceneDescription, SceneFileError};
 use heliodon_sky::day_sequence::{daylight_above, frame_times, frame_times_inclusive};
 use heliodon_sky::sun::{default_delta_t_s, Algorithm, Observer};
 use serde_json::json;
@@ -40,9 +40,10 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             .context("setting up the thread pool")?;
     }
     let scene_path = &args.scene;
-    let text = std::fs::read_to_string(scene_path)
-        .map_err(|e| input_error(format!("{}: {e}", scene_path.display())))?;
-    let desc = parse(&text).map_err(|e| input_error(format!("{}: {e}", scene_path.display())))?;
+    let desc = read_scene(scene_path).map_err(|e| match e {
+        SceneFileError::File(e) => input_error(e),
+        SceneFileError::Parse(e) => input_error(format!("{}: {e}", scene_path.display())),
+    })?;
     let base = scene_path.parent().unwrap_or(Path::new("."));
     let in_file = |e: &dyn std::fmt::Display| input_error(format!("{}: {e}", scene_path.display()));
 

@@ -106,7 +106,7 @@ pub fn read_exposure_from<R: BufRead + Seek>(reader: &mut R) -> Result<ExposureI
 /// Exposure settings from the EXIF of the file at `path`.
 pub fn read_exposure(path: impl AsRef<Path>) -> Result<ExposureInfo, HdrError> {
     let path = path.as_ref();
-    let file = std::fs::File::open(path)?;
+    let file = heliodon_fs::open_regular(path).map_err(crate::ImageError::from)?;
     read_exposure_from(&mut std::io::BufReader::new(file))
         .map_err(|e| HdrError::Exif(format!("{}: {e}", path.display())))
 }

@@ -178,7 +178,10 @@ impl ResponseCurve {
 
     /// Reads a curve written by [`ResponseCurve::write_csv`].
     pub fn read_csv(path: impl AsRef<std::path::Path>) -> Result<Self, HdrError> {
-        Self::from_csv(&std::fs::read_to_string(path)?)
+        Self::from_csv(
+            &heliodon_fs::read_to_string(path, heliodon_fs::MAX_TEXT_BYTES)
+                .map_err(crate::ImageError::from)?,
+        )
     }
 }
 

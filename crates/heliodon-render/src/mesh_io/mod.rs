@@ -53,6 +53,10 @@ pub enum MeshIoError {
         /// The operating system's message.
         message: String,
     },
+    /// The path is missing, not a regular file, or too large to read (the message leaves
+    /// out the path, which the caller names).
+    #[error("{0}")]
+    File(String),
     /// The file extension is neither `.obj` nor `.ply`.
     #[error("{path}: unknown mesh format (expected .obj or .ply)")]
     UnknownFormat {
@@ -105,7 +109,11 @@ pub fn load_mesh(path: &Path, limits: &MeshLimits) -> Result<TriangleMesh, MeshI
             path: path.display().to_string(),
         });
     }
-    let len = std::fs::metadata(path).map_err(io)?.len();
+    // Only a regular file, and no more of it than the limit: a link to /dev/zero or a FIFO
+    // must not hang or grow without bound.
+    let len = heliodon_fs::check_regular(path)
+        .map_err(|e| MeshIoError::File(e.reason()))?
+        .len();
     if len > limits.max_file_bytes {
         return Err(MeshIoError::Limit {
             what: format!("{} bytes", path.display()),
@@ -113,7 +121,10 @@ pub fn load_mesh(path: &Path, limits: &MeshLimits) -> Result<TriangleMesh, MeshI
             limit: limits.max_file_bytes,
         });
     }
-    let bytes = std::fs::read(path).map_err(io)?;
+    let bytes = heliodon_fs::read(path, limits.max_file_bytes).map_err(|e| match e {
+        heliodon_fs::FsError::Io { source, .. } => io(source),
+        other => MeshIoError::File(other.reason()),
+    })?;
     if ext.as_deref() == Some("obj") {
         read_obj(&bytes, limits)
     } else {

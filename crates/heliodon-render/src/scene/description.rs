@@ -378,9 +378,117 @@ pub struct AnimationDescription {
     pub frames: u32,
 }
 
-/// Parses scene TOML; errors carry toml's line, column and key.
-pub fn parse(text: &str) -> Result<SceneDescription, toml::de::Error> {
-    toml::from_str(text)
+/// Parses scene TOML; errors carry toml's line, column and key, on one line.
+pub fn parse(text: &str) -> Result<SceneDescription, SceneParseError> {
+    toml::from_str(text).map_err(|e| SceneParseError::new(text, &e))
+}
+
+/// Largest scene file [`read`] accepts: 16 MiB (real scenes are a few kB).
+pub const MAX_SCENE_BYTES: u64 = 16 << 20;
+
+/// Reads and parses a scene file: a regular file of at most [`MAX_SCENE_BYTES`], UTF-8.
+pub fn read(path: &std::path::Path) -> Result<SceneDescription, SceneFileError> {
+    let text = heliodon_fs::read_to_string(path, MAX_SCENE_BYTES)?;
+    Ok(parse(&text)?)
+}
+
+/// A scene file that could not be read or parsed.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneFileError {
+    /// Missing, not a regular file, too large or not UTF-8.
+    #[error(transparent)]
+    File(#[from] heliodon_fs::FsError),
+    /// Not a valid scene.
+    #[error(transparent)]
+    Parse(#[from] SceneParseError),
+}
+
+/// A scene that is not valid TOML or does not match the scene keys: one line, "line L,
+/// column C: what is wrong (at `excerpt`)", with toml's message and at most
+/// [`SceneParseError::EXCERPT_CHARS`] characters of the offending line (toml's own report
+/// is five lines and echoes the whole line, hundreds of kB for a hostile one).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}", self.line_text())]
+pub struct SceneParseError {
+    /// 1-based line of the error, if toml knows it.
+    pub line: Option<usize>,
+    /// 1-based column (in characters), if toml knows it.
+    pub column: Option<usize>,
+    /// What is wrong, on one line and cut to [`SceneParseError::MESSAGE_CHARS`].
+    pub message: String,
+    /// Up to [`SceneParseError::EXCERPT_CHARS`] characters of the line around the column.
+    pub excerpt: String,
+}
+
+impl SceneParseError {
+    /// Longest excerpt of the offending line.
+    pub const EXCERPT_CHARS: usize = 40;
+    /// Longest message.
+    pub const MESSAGE_CHARS: usize = 200;
+
+    fn new(text: &str, err: &toml::de::Error) -> Self {
+        let message = cut(
+            &err.message()
+                .split_whitespace()
+                .collect::<Vec<_>>()
+                .join(" "),
+            Self::MESSAGE_CHARS,
+        );
+        let Some(span) = err.span() else {
+            return Self {
+                line: None,
+                column: None,
+                message,
+                excerpt: String::new(),
+            };
+        };
+        let start = span.start.min(text.len());
+        let start = (0..=start)
+            .rev()
+            .find(|&i| text.is_char_boundary(i))
+            .unwrap_or(0);
+        let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+        let line_end = text[start..].find('\n').map_or(text.len(), |i| start + i);
+        let line = text[..start].matches('\n').count() + 1;
+        let before: Vec<char> = text[line_start..start].chars().collect();
+        let column = before.len() + 1;
+        // The excerpt starts a few characters before the column, so the error's place shows.
+        let skip = before.len().saturating_sub(Self::EXCERPT_CHARS / 4);
+        let excerpt: String = text[line_start..line_end].chars().skip(skip).collect();
+        let mut excerpt = cut(excerpt.trim_end(), Self::EXCERPT_CHARS);
+        if skip > 0 {
+            excerpt.insert(0, '…');
+        }
+        Self {
+            line: Some(line),
+            column: Some(column),
+            message,
+            excerpt,
+        }
+    }
+
+    fn line_text(&self) -> String {
+        let place = match (self.line, self.column) {
+            (Some(l), Some(c)) => format!("line {l}, column {c}: "),
+            _ => String::new(),
+        };
+        if self.excerpt.trim().is_empty() {
+            format!("{place}{}", self.message)
+        } else {
+            format!("{place}{} (at `{}`)", self.message, self.excerpt.trim())
+        }
+    }
+}
+
+/// `text` cut to `max` characters, with an ellipsis if anything was cut.
+fn cut(text: &str, max: usize) -> String {
+    let mut chars = text.chars();
+    let head: String = chars.by_ref().take(max).collect();
+    if chars.next().is_some() {
+        head + "…"
+    } else {
+        head
+    }
 }
 
 #[cfg(test)]
@@ -437,5 +545,23 @@ mod tests {
         let bad = MINIMAL.replace("type = \"plane\"", "type = \"plain\"");
         let err = parse(&bad).unwrap_err().to_string();
         assert!(err.contains("plain"), "{err}");
+    }
+
+    #[test]
+    fn parse_errors_are_one_short_line() {
+        let bad = MINIMAL.replace("width = 64", "width = \"wide\"");
+        let err = parse(&bad).unwrap_err();
+        let text = err.to_string();
+        assert!(!text.contains('\n'), "{text}");
+        assert_eq!(err.line, Some(6), "{text}");
+        assert!(text.starts_with("line 6, column "), "{text}");
+        // A hostile line 300 kB deep is echoed as at most 40 characters.
+        let deep = format!("a = {}{}", "[".repeat(300_000), "]".repeat(300_000));
+        let text = parse(&deep).unwrap_err().to_string();
+        assert!(
+            !text.contains('\n') && text.chars().count() < 400,
+            "{}",
+            text.len()
+        );
     }
 }

@@ -46,9 +46,11 @@ fn is_bad_input(err: &anyhow::Error) -> bool {
             || cause
                 .downcast_ref::<heliodon_fs::FsError>()
                 .is_some_and(|e| e.is_bad_input())
-            || cause
-                .downcast_ref::<ImageError>()
-                .is_some_and(|e| matches!(e, ImageError::File(f) if f.is_bad_input()))
+            || cause.downcast_ref::<ImageError>().is_some_and(|e| match e {
+                ImageError::File(f) => f.is_bad_input(),
+                ImageError::ExtensionMismatch { .. } | ImageError::UnknownFormat { .. } => true,
+                _ => false,
+            })
     })
 }
 

@@ -79,9 +79,25 @@ fn floor_f32(x: f32) -> f32 {
     }
 }
 
+/// Largest radiance a map may hold (after its scale), W·m⁻²·sr⁻¹: 10¹¹, about 10⁴ times the
+/// radiance of the sun's disk (≈ 1.5·10⁷ per Rec.709 channel at noon). Sums of a map's
+/// samples in f32 (the sampler's tables, a pixel's estimate) stay finite far beyond it; a
+/// 3·10³⁸ PFM or an RGBE exponent of 255 does not.
+pub const MAX_RADIANCE: f64 = 1e11;
+
+/// The largest finite sample of `image` (0 for an empty or all-negative image), as f64.
+fn peak_sample(image: &RgbImage) -> f64 {
+    image
+        .data()
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |m, &v| m.max(f64::from(v)))
+}
+
 impl EnvironmentMap {
     /// An environment map of `image` in projection `kind`, with rotation 0 and scale 1.
-    /// Negative and non-finite samples are set to 0 and counted in the [`LoadReport`].
+    /// Negative and non-finite samples are set to 0 and counted in the [`LoadReport`]; a
+    /// sample above [`MAX_RADIANCE`] is an error.
     pub fn new(
         mut image: RgbImage,
         kind: ProjectionKind,
@@ -104,6 +120,14 @@ impl EnvironmentMap {
                 report.most_negative = report.most_negative.min(*sample);
                 *sample = 0.0;
             }
+        }
+        let peak = peak_sample(&image);
+        if peak > MAX_RADIANCE {
+            return Err(EnvmapError::Radiance {
+                value: peak,
+                limit: MAX_RADIANCE,
+                what: "a pixel of the map",
+            });
         }
         let projection = kind.projection();
         let (w, h) = (f64::from(width), f64::from(height));
@@ -159,6 +183,14 @@ impl EnvironmentMap {
                 name: "scale",
                 value: f64::from(scale),
                 range: "finite and >= 0",
+            });
+        }
+        let scaled = f64::from(scale) * peak_sample(&self.image);
+        if scaled > MAX_RADIANCE {
+            return Err(EnvmapError::Radiance {
+                value: scaled,
+                limit: MAX_RADIANCE,
+                what: "scale × the brightest pixel",
             });
         }
         self.scale = scale;

@@ -64,6 +64,17 @@ pub enum EnvmapError {
         /// The accepted range, in words.
         range: &'static str,
     },
+    /// A sample (times the map's scale) beyond [`crate::environment::MAX_RADIANCE`]: an
+    /// unphysical map that would overflow the sampler's sums to infinity.
+    #[error("radiance {value:e} W·m⁻²·sr⁻¹ is beyond the limit of {limit:e} ({what})")]
+    Radiance {
+        /// The largest radiance found (scaled), W·m⁻²·sr⁻¹.
+        value: f64,
+        /// The limit, W·m⁻²·sr⁻¹.
+        limit: f64,
+        /// Where it comes from: "a pixel of the map", "scale × the brightest pixel".
+        what: &'static str,
+    },
     /// The image file could not be read.
     #[error("reading the environment image: {0}")]
     Image(#[from] heliodon_image::ImageError),

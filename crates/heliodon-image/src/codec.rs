@@ -239,7 +239,8 @@ pub fn read_with(
 
 /// Writes a scene-linear image atomically, the format told by the extension. Never tone maps:
 /// a `.png` gets the sRGB transfer function with clamping to [0, 1] (unless
-/// `options.png.transfer` says the values are already encoded).
+/// `options.png.transfer` says the values are already encoded). An image holding NaN or
+/// infinite samples is refused ([`ImageError::NonFinite`]) before anything is written.
 pub fn write(
     path: impl AsRef<Path>,
     image: &RgbImage,
@@ -247,6 +248,7 @@ pub fn write(
 ) -> Result<(), ImageError> {
     let path = path.as_ref();
     let format = Format::from_path(path)?;
+    check_finite(image)?;
     write_atomic(path, |writer| match format {
         Format::Rgbe => Rgbe::encode(writer, image, &options.rgbe),
         Format::Exr => Exr::encode(writer, image, &options.exr),
@@ -257,14 +259,39 @@ pub fn write(
     })
 }
 
+/// Refuses an image with NaN or infinite samples, naming how many and the first pixel.
+pub fn check_finite(image: &RgbImage) -> Result<(), ImageError> {
+    let data = image.data();
+    let Some(first) = data.iter().position(|v| !v.is_finite()) else {
+        return Ok(());
+    };
+    let count = data[first..].iter().filter(|v| !v.is_finite()).count();
+    let pixel = (first / 3) as u64;
+    let width = u64::from(image.width().max(1));
+    Err(ImageError::NonFinite {
+        count,
+        x: (pixel % width) as u32,
+        y: (pixel / width) as u32,
+    })
+}
+
 /// Writes a display-referred image (already tone mapped and transfer-encoded, values in
 /// [0, 1]; outside values are clamped, NaN becomes 0) as an RGB PNG, atomically. The file is
-/// tagged sRGB.
+/// tagged sRGB. A path whose extension is not `.png` is refused: the bytes always match the
+/// extension.
 pub fn write_png(
     path: impl AsRef<Path>,
     image: &RgbImage,
     bit_depth: PngBitDepth,
 ) -> Result<(), ImageError> {
+    let path = path.as_ref();
+    if Format::from_path(path).ok() != Some(Format::Png) {
+        return Err(ImageError::ExtensionMismatch {
+            path: path.to_path_buf(),
+            format: "PNG",
+            extension: "png",
+        });
+    }
     let options = PngEncodeOptions {
         bit_depth,
         transfer: PngTransfer::Encoded,

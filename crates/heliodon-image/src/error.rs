@@ -84,6 +84,29 @@ pub enum ImageError {
         /// The domain it must lie in.
         reason: &'static str,
     },
+    /// An image to be written holds NaN or infinite samples (heliodon never writes them: a
+    /// computation that overflowed is an error, not a silent black or white frame).
+    #[error(
+        "{count} NaN or infinite samples (the first at pixel ({x}, {y})): refusing to write them"
+    )]
+    NonFinite {
+        /// How many samples are not finite.
+        count: usize,
+        /// Column of the first.
+        x: u32,
+        /// Row of the first.
+        y: u32,
+    },
+    /// The output's extension names another format than the one being written.
+    #[error("{path:?}: the extension does not name {format} (give a .{extension} path)")]
+    ExtensionMismatch {
+        /// The path given.
+        path: std::path::PathBuf,
+        /// The format that would be written.
+        format: &'static str,
+        /// The extension that names it.
+        extension: &'static str,
+    },
     /// An input file is missing, not a regular file (a FIFO, device, directory) or too large.
     /// The message leaves out the path, which callers name (as for decoding errors).
     #[error("{}", .0.reason())]

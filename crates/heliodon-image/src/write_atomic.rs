@@ -91,6 +91,24 @@ where
     Ok(())
 }
 
+/// Checks, before any work, that `path` can be written: it is not a directory, its folder
+/// exists, and a temporary file can be made there (made and removed at once). A command with
+/// several outputs checks them all first, so that it writes all of them or none.
+pub fn check_writable(path: impl AsRef<Path>) -> Result<(), ImageError> {
+    let path = path.as_ref();
+    if path.is_dir() {
+        return Err(ImageError::File(heliodon_fs::FsError::NotRegular {
+            path: path.to_path_buf(),
+            kind: "directory",
+        }));
+    }
+    let (file, temp) = create_temp_beside(path)?;
+    drop(file);
+    let _ = std::fs::remove_file(&temp);
+    forget_pending(&temp);
+    Ok(())
+}
+
 /// Creates a new, uniquely named hidden file in the directory of `path`.
 fn create_temp_beside(path: &Path) -> Result<(File, PathBuf), ImageError> {
     let dir = match path.parent() {
@@ -250,6 +268,15 @@ mod tests {
         });
         assert!(result.is_err(), "the rename of a removed temporary fails");
         assert!(dir_entries(dir.path()).is_empty());
+    }
+
+    #[test]
+    fn writability_is_checked_without_leaving_anything() {
+        let dir = tempfile::tempdir().unwrap();
+        check_writable(dir.path().join("h.exr")).unwrap();
+        assert!(dir_entries(dir.path()).is_empty());
+        assert!(check_writable(dir.path()).is_err());
+        assert!(check_writable(dir.path().join("no/such/h.exr")).is_err());
     }
 
     #[test]

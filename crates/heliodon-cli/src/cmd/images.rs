@@ -27,8 +27,10 @@ pub fn limits(args: &LimitArgs) -> anyhow::Result<Limits> {
                 args.max_alloc_mib
             ))
         })?;
+    // One buffer may never exceed the process's memory budget either.
+    let budget = usize::try_from(heliodon_fs::memory::budget_bytes()).unwrap_or(usize::MAX);
     Ok(Limits {
-        max_alloc_bytes: bytes,
+        max_alloc_bytes: bytes.min(budget),
         ..Limits::default()
     })
 }
@@ -38,7 +40,22 @@ fn load(path: &Path, limits: &Limits, options: &ReadOptions) -> anyhow::Result<D
     // What the path is comes first: "/tmp is a directory", not "no extension".
     heliodon_fs::check_regular(path).map_err(input_error)?;
     Format::from_path(path).map_err(input_error)?;
-    read_with(path, limits, options).map_err(|e| input_error(format!("{}: {e}", path.display())))
+    read_with(path, limits, options).map_err(|e| {
+        let budget = heliodon_fs::memory::budget_bytes();
+        let hint = match e {
+            heliodon_image::ImageError::Limits { .. }
+                if limits.max_alloc_bytes as u64 == budget =>
+            {
+                format!(
+                    " (the memory budget of {} MiB; raise it with --max-memory-mib or {})",
+                    budget >> 20,
+                    heliodon_fs::memory::BUDGET_ENV
+                )
+            }
+            _ => String::new(),
+        };
+        input_error(format!("{}: {e}{hint}", path.display()))
+    })
 }
 
 fn create_parent(path: &Path) -> anyhow::Result<()> {
@@ -130,6 +147,13 @@ pub fn info(args: &InfoArgs) -> anyhow::Result<()> {
 
 pub fn tonemap(args: &TonemapArgs) -> anyhow::Result<()> {
     let decoded = load(&args.input, &limits(&args.limits)?, &ReadOptions::default())?;
+    let (w, h) = (decoded.image.width(), decoded.image.height());
+    // The decoded image, its exposed copy, the operator's luminance and working planes, and
+    // the display image: about four RGB f32 images.
+    heliodon_fs::memory::check(
+        || format!("tone mapping a {w} × {h} image"),
+        4 * heliodon_fs::memory::image_bytes(u64::from(w), u64::from(h), 3),
+    )?;
     let params = split_params(&args.tonemap.params)?;
     Format::from_path(&args.output).map_err(input_error)?;
     create_parent(&args.output)?;

@@ -14,6 +14,7 @@ use heliodon_image::hdr::mertens2007::{fuse_bracket, MertensOptions};
 use heliodon_image::hdr::response::ResponseCurve;
 use heliodon_image::hdr::robertson2003::{self, RobertsonOptions};
 use heliodon_image::hdr::{Bracket, ZImage};
+use heliodon_image::write_atomic::check_writable;
 use heliodon_image::{PngTransfer, RgbImage};
 use heliodon_plot::ResponseChart;
 use serde_json::json;
@@ -64,7 +65,43 @@ fn load_z(path: &Path, limits: &heliodon_image::Limits) -> anyhow::Result<ZImage
         .map_err(|e| input_error(format!("{}: {e}", path.display())))
 }
 
+/// Checks every output before the work: the extension names a format written to it, and the
+/// file can be made. A merge then writes all its outputs or (unless the disk fails midway)
+/// none, instead of writing `-o` and failing on `--fusion`.
+fn check_outputs(args: &MergeArgs) -> anyhow::Result<()> {
+    let not_written = |path: &Path, e: &dyn std::fmt::Display| {
+        input_error(format!("{}: cannot be written: {e}", path.display()))
+    };
+    Format::from_path(&args.output).map_err(input_error)?;
+    for path in [&args.fusion, &args.mask, &args.plot_response]
+        .into_iter()
+        .flatten()
+    {
+        if Format::from_path(path).ok() != Some(Format::Png) {
+            return Err(input_error(format!(
+                "{}: PNG is written there; give a .png path",
+                path.display()
+            )));
+        }
+    }
+    let outputs = std::iter::once(&args.output).chain(
+        [
+            &args.save_response,
+            &args.plot_response,
+            &args.fusion,
+            &args.mask,
+        ]
+        .into_iter()
+        .flatten(),
+    );
+    for path in outputs {
+        check_writable(path).map_err(|e| not_written(path, &e))?;
+    }
+    Ok(())
+}
+
 pub fn run(args: &MergeArgs) -> anyhow::Result<()> {
+    check_outputs(args)?;
     let limits = limits(&args.limits)?;
     if !(args.lambda.is_finite() && args.lambda >= 0.0) {
         return Err(input_error(format!("--lambda {} must be ≥ 0", args.lambda)));

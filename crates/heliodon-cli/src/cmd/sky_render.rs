@@ -61,6 +61,11 @@ pub fn run(args: &SkyRenderArgs) -> anyhow::Result<()> {
     let orientation = finite_rad("--orientation", args.orientation)?;
     let frames = frames(args)?;
     let (width, height) = projection.default_size(args.width);
+    // Each frame: the linear image, its tone-mapped copy and a contact-sheet tile.
+    heliodon_fs::memory::check(
+        || format!("a {width} × {height} sky image"),
+        3 * heliodon_fs::memory::image_bytes(u64::from(width), u64::from(height), 3),
+    )?;
     if let Some(parent) = args.output.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent)
             .with_context(|| format!("creating {}", parent.display()))?;

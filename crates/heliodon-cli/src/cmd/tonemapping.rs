@@ -5,6 +5,10 @@ use heliodon_image::RgbImage;
 
 use crate::report::input_error;
 
+/// Largest |exposure| in EV (stops), for `--exposure`, `[tonemap] exposure` and
+/// `sky render --exposure` alike (and `sky compare`'s own check).
+pub const MAX_EXPOSURE_EV: f32 = 64.0;
+
 /// A chosen operator with its exposure.
 pub struct ChosenToneMapper(Exposure<Operator>);
 
@@ -33,9 +37,11 @@ pub fn choose(
     params: &[(&str, &str)],
     exposure_ev: f32,
 ) -> anyhow::Result<ChosenToneMapper> {
-    if !exposure_ev.is_finite() {
+    // 2^±64 keeps any finite f32 radiance that a scene or map may hold (≤ 10¹¹) far inside
+    // f32's range; 2^200 overflowed to Inf and gave an all-black image.
+    if !(-MAX_EXPOSURE_EV..=MAX_EXPOSURE_EV).contains(&exposure_ev) {
         return Err(input_error(format!(
-            "--exposure {exposure_ev} is not finite"
+            "--exposure {exposure_ev} EV is outside [−{MAX_EXPOSURE_EV}, {MAX_EXPOSURE_EV}]"
         )));
     }
     let operator = Operator::from_name_and_params(name, params).map_err(input_error)?;

@@ -300,7 +300,8 @@ impl Candidates {
         let target = per_stratum * 256;
         let mut counts = [0usize; 256];
         let mut taken = vec![false; m];
-        let mut chosen = Vec::with_capacity(target);
+        // No more can be chosen than there are candidates, whatever `samples` asks for.
+        let mut chosen = Vec::with_capacity(target.min(m));
         for pass in 0..2 {
             for k in scrambled(m, m) {
                 if chosen.len() >= target {

@@ -95,8 +95,8 @@ pub enum HdrError {
         /// Height of image 0 (px).
         expected_height: u32,
     },
-    /// An exposure time (or relative exposure) is not a positive finite number.
-    #[error("exposure {index} is {value} s: must be positive and finite")]
+    /// An exposure time (or relative exposure) outside [`MIN_EXPOSURE_S`, `MAX_EXPOSURE_S`].
+    #[error("exposure {index} is {value:e} s: must be in [1e-12, 1e12] s")]
     BadExposure {
         /// Index in the bracket.
         index: usize,
@@ -263,6 +263,13 @@ pub struct Bracket {
     exposure_times_s: Vec<f64>,
 }
 
+/// Shortest exposure time (or relative exposure) a bracket accepts, s: 10⁻¹², far below any
+/// shutter (1/64000 s at f/22 and ISO 50 is a relative exposure of about 10⁻⁷), far above
+/// where radiance = f⁻¹(Z) / Δt leaves f32's range (10⁻³⁰⁰ s gave an all-Inf image).
+pub const MIN_EXPOSURE_S: f64 = 1e-12;
+/// Longest exposure time a bracket accepts, s: 10¹² (10³⁰⁰ s gave an all-zero image).
+pub const MAX_EXPOSURE_S: f64 = 1e12;
+
 impl Bracket {
     /// Checks and bundles a bracket: at least one image, as many exposure times as images,
     /// every time positive and finite, every image the size of the first.
@@ -280,7 +287,7 @@ impl Bracket {
             });
         }
         for (index, &value) in exposure_times_s.iter().enumerate() {
-            if !(value > 0.0 && value.is_finite()) {
+            if !(MIN_EXPOSURE_S..=MAX_EXPOSURE_S).contains(&value) {
                 return Err(HdrError::BadExposure { index, value });
             }
         }

@@ -22,6 +22,9 @@ pub struct ResponseCurve {
     g: [[f64; 256]; 3],
 }
 
+/// Largest |g(Z)| a response file may hold: e^80 ≈ 5.5·10³⁴, within f32 (ln f32::MAX ≈ 88.7).
+pub const MAX_ABS_G: f64 = 80.0;
+
 impl ResponseCurve {
     /// Wraps three tabulated curves; every value must be finite.
     pub fn new(g: [[f64; 256]; 3]) -> Result<Self, HdrError> {
@@ -163,6 +166,30 @@ impl ResponseCurve {
         for (z, row) in rows.iter().enumerate() {
             for (gc, v) in g.iter_mut().zip(row) {
                 gc[z] = *v;
+            }
+        }
+        // A response must rise from code 0 to 255 (a flat curve maps every code to one
+        // exposure and the merge divides by zero weight sums), and f⁻¹ = e^g must fit f32
+        // after division by any exposure time (|g| ≤ 80 ≪ ln f32::MAX ≈ 88.7).
+        for (c, curve) in g.iter().enumerate() {
+            let name = ["r", "g", "b"][c];
+            if curve[255] <= curve[0] {
+                return Err(HdrError::Csv {
+                    line: 2,
+                    reason: format!(
+                        "column {name} does not rise from Z = 0 ({}) to Z = 255 ({}): not a camera response",
+                        curve[0], curve[255]
+                    ),
+                });
+            }
+            if let Some(z) = curve.iter().position(|v| v.abs() > MAX_ABS_G) {
+                return Err(HdrError::Csv {
+                    line: z + 2,
+                    reason: format!(
+                        "column {name} is {}, outside [−{MAX_ABS_G}, {MAX_ABS_G}]",
+                        curve[z]
+                    ),
+                });
             }
         }
         Ok(Self { g })

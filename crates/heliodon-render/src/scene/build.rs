@@ -55,6 +55,9 @@ pub enum BuildError {
         /// Why.
         source: crate::mesh_io::MeshIoError,
     },
+    /// The job needs more memory than the process's budget.
+    #[error(transparent)]
+    Memory(#[from] heliodon_fs::MemoryError),
     /// An environment map could not be read.
     #[error("environment.file: {path}: {source}")]
     Environment {
@@ -63,6 +66,30 @@ pub enum BuildError {
         /// Why.
         source: heliodon_envmap::error::EnvmapError,
     },
+}
+
+/// Largest size and distance from the origin of scene geometry, m: 10⁹ m (a million km).
+/// Geometry is f32: a sphere of radius 10³⁰ m squares its radius beyond f32's range and
+/// silently vanishes, so larger values are refused.
+pub const MAX_EXTENT_M: f32 = 1e9;
+
+/// Largest sun irradiance per channel, W/m²: 10⁶, about 700 times the solar constant
+/// (1361 W/m², Kopp & Lean 2011). The disk's radiance E/Ω (Ω ≈ 6.8·10⁻⁵ sr) then stays
+/// below [`heliodon_envmap::environment::MAX_RADIANCE`].
+pub const MAX_IRRADIANCE_W_M2: f32 = 1e6;
+
+/// Checks a colour triple given in the scene: finite, ≥ 0, ≤ `max` (`unit` names the unit).
+fn check_rgb(key: &str, value: [f32; 3], max: f64, unit: &str) -> Result<(), BuildError> {
+    if value
+        .iter()
+        .all(|c| c.is_finite() && *c >= 0.0 && f64::from(*c) <= max)
+    {
+        return Ok(());
+    }
+    Err(invalid(
+        key,
+        format!("{value:?} {unit}: each must be finite, in [0, {max:e}]"),
+    ))
 }
 
 fn invalid(key: impl Into<String>, problem: impl Into<String>) -> BuildError {
@@ -157,6 +184,13 @@ fn transform(key: &str, s: &ShapeDescription) -> Result<Transform, BuildError> {
     if !t.rotation_deg.is_finite() || !t.translation.is_finite() {
         return Err(invalid(key, "rotate_deg and translate must be finite"));
     }
+    if t.translation.abs().max_element() > MAX_EXTENT_M || scale.abs().max_element() > MAX_EXTENT_M
+    {
+        return Err(invalid(
+            key,
+            format!("translate and scale must stay within ±{MAX_EXTENT_M:e} m"),
+        ));
+    }
     Ok(t)
 }
 
@@ -170,12 +204,11 @@ fn shape(key: &str, s: &ShapeDescription, base: &Path) -> Result<Shape, BuildErr
                 .as_ref()
                 .ok_or_else(|| invalid(format!("{key}.file"), "a mesh needs a file"))?;
             let path = base.join(file);
-            let mesh =
-                load_mesh(&path, &MeshLimits::default()).map_err(|source| BuildError::Mesh {
-                    key: format!("{key}.file"),
-                    path: path.clone(),
-                    source,
-                })?;
+            let mesh = load_mesh(&path, &mesh_limits()).map_err(|source| BuildError::Mesh {
+                key: format!("{key}.file"),
+                path: path.clone(),
+                source,
+            })?;
             Shape::Mesh(mesh.transformed(&t).map_err(geometry_error)?)
         }
         ShapeKind::Plane => {
@@ -190,10 +223,36 @@ fn shape(key: &str, s: &ShapeDescription, base: &Path) -> Result<Shape, BuildErr
         }
         ShapeKind::Sphere => {
             let radius = s.radius.unwrap_or(1.0);
+            if !(radius.is_finite() && radius > 0.0 && radius <= MAX_EXTENT_M) {
+                return Err(invalid(
+                    format!("{key}.radius"),
+                    format!("{radius} m is outside (0, {MAX_EXTENT_M:e}] m"),
+                ));
+            }
             let sphere = Sphere::new(Vec3A::ZERO, radius).map_err(geometry_error)?;
             Shape::Sphere(sphere.transformed(&t).map_err(geometry_error)?)
         }
     })
+}
+
+/// Bytes per film pixel over a frame's life: the integrator's RGB and alpha (16 B), the
+/// linear, display, alpha and shadow images written (4 × 12 B).
+const FILM_BYTES_PER_PIXEL: u64 = 64;
+/// Bytes per mesh triangle once built: positions, normals and indices (≈ 60 B) and its
+/// share of the BVH (≈ 100 B).
+const BYTES_PER_TRIANGLE: u64 = 160;
+
+/// Mesh limits within the memory budget: the file (read whole) and the triangles built
+/// from it must each fit.
+fn mesh_limits() -> MeshLimits {
+    let budget = heliodon_fs::memory::budget_bytes();
+    let default = MeshLimits::default();
+    let fit = |count: u64| usize::try_from(count).unwrap_or(usize::MAX);
+    MeshLimits {
+        max_file_bytes: default.max_file_bytes.min(budget),
+        max_vertices: default.max_vertices.min(fit(budget / 24)),
+        max_triangles: default.max_triangles.min(fit(budget / BYTES_PER_TRIANGLE)),
+    }
 }
 
 /// Builds shapes, materials and camera. `base` is the scene file's directory.
@@ -205,6 +264,13 @@ pub fn build_static(desc: &SceneDescription, base: &Path) -> Result<StaticScene,
             format!("{}×{} is outside [1, 16384]²", f.width, f.height),
         ));
     }
+    heliodon_fs::memory::check(
+        || format!("a {} × {} film", f.width, f.height),
+        heliodon_fs::memory::array_bytes(
+            u64::from(f.width) * u64::from(f.height),
+            FILM_BYTES_PER_PIXEL,
+        ),
+    )?;
     let mut shapes = Vec::with_capacity(desc.shapes.len());
     let mut materials = Vec::with_capacity(desc.shapes.len());
     let mut holdout = Vec::with_capacity(desc.shapes.len());
@@ -255,11 +321,14 @@ fn sun_direction(
         return Ok(None);
     }
     if let (Some(z), Some(a)) = (sun.zenith_deg, sun.azimuth_deg) {
-        if !(0.0..=180.0).contains(&z) || !a.is_finite() {
+        if !(0.0..=180.0).contains(&z) {
             return Err(invalid(
                 "sun.zenith_deg",
                 format!("{z}° is outside [0°, 180°]"),
             ));
+        }
+        if !a.is_finite() {
+            return Err(invalid("sun.azimuth_deg", format!("{a}° is not finite")));
         }
         return Ok(Some(direction_from_angles(z.to_radians(), a.to_radians())));
     }
@@ -308,6 +377,9 @@ pub fn build_lights(
     }
     let sun_dir = sun_direction(desc, time)?.map(|d| to_scene(d, north));
     let irradiance_override = desc.sun.as_ref().and_then(|s| s.irradiance);
+    if let Some(e) = irradiance_override {
+        check_rgb("sun.irradiance", e, f64::from(MAX_IRRADIANCE_W_M2), "W/m²")?;
+    }
 
     if let Some(env) = &desc.environment {
         let kind: ProjectionKind =
@@ -375,12 +447,12 @@ pub fn build_lights(
             let l = sky.radiance.ok_or_else(|| {
                 invalid("sky.radiance", "a uniform sky needs radiance = [r, g, b]")
             })?;
-            if !l.iter().all(|c| c.is_finite() && *c >= 0.0) {
-                return Err(invalid(
-                    "sky.radiance",
-                    format!("{l:?} must be finite and ≥ 0"),
-                ));
-            }
+            check_rgb(
+                "sky.radiance",
+                l,
+                heliodon_envmap::environment::MAX_RADIANCE,
+                "W·m⁻²·sr⁻¹",
+            )?;
             let mut image = RgbImage::new(16, 8);
             for px in image.data_mut().chunks_exact_mut(3) {
                 px.copy_from_slice(&l);

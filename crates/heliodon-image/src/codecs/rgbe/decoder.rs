@@ -25,6 +25,10 @@ enum RgbeDecodeError {
     HeaderTooLong { limit: usize },
     #[error("cannot parse header line {line:?}")]
     BadHeaderValue { line: String },
+    #[error("{key} product {value:e} is not a positive finite number")]
+    BadHeaderProduct { key: &'static str, value: f64 },
+    #[error("pixel ({x}, {y}) converts to the non-finite Rec.709 value {rgb:?} (XYZE or PRIMARIES conversion overflows f32)")]
+    NonFiniteConversion { x: u32, y: u32, rgb: [f32; 3] },
     #[error("cannot parse resolution line {line:?} (expected e.g. \"-Y 256 +X 512\")")]
     BadResolution { line: String },
     #[error("resolution line {line:?} declares an empty image")]
@@ -224,6 +228,23 @@ pub fn read_header<R: BufRead + ?Sized>(reader: &mut R) -> Result<RgbeHeader, Im
             "SOFTWARE" => software = Some(value.trim().to_owned()),
             _ => {}
         }
+    }
+    // Products of many lines may overflow or vanish (EXPOSURE=1e300 twice), and a zero
+    // COLORCORR factor cannot be undone: both make the file's values meaningless.
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !positive(exposure) {
+        return Err(RgbeDecodeError::BadHeaderProduct {
+            key: "EXPOSURE",
+            value: exposure,
+        }
+        .into());
+    }
+    if let Some(&c) = color_correction.iter().find(|&&c| !positive(c)) {
+        return Err(RgbeDecodeError::BadHeaderProduct {
+            key: "COLORCORR",
+            value: c,
+        }
+        .into());
     }
     let resolution = read_line(reader, &mut budget, &mut consumed)?;
     let (orientation, width, height) = parse_resolution(&resolution)?;
@@ -450,7 +471,13 @@ pub fn decode_rgbe<R: BufRead + ?Sized>(
             let value = decode_pixel(pixel, decode);
             let rgb = match &to_rgb {
                 None => value,
-                Some(m) => m.mul_vec(value.map(f64::from)).map(|v| v as f32),
+                Some(m) => {
+                    let rgb = m.mul_vec(value.map(f64::from)).map(|v| v as f32);
+                    if !rgb.iter().all(|v| v.is_finite()) {
+                        return Err(RgbeDecodeError::NonFiniteConversion { x, y, rgb }.into());
+                    }
+                    rgb
+                }
             };
             image.set(x, y, rgb);
         }

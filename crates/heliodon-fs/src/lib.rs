@@ -72,7 +72,10 @@ impl FsError {
     /// Whether the error is the input's fault (a missing, special, too large or malformed
     /// file) rather than the system's (an I/O error on a good file): exit status 2.
     pub fn is_bad_input(&self) -> bool {
-        self.is_bad_input_kind()
+        match self {
+            FsError::Io { source, .. } => source.kind() == std::io::ErrorKind::PermissionDenied,
+            _ => true,
+        }
     }
 
     /// The message without the path, for callers that name the path themselves
@@ -90,13 +93,6 @@ impl FsError {
         text.strip_prefix(&prefix)
             .map(str::to_owned)
             .unwrap_or(text)
-    }
-
-    fn is_bad_input_kind(&self) -> bool {
-        match self {
-            FsError::Io { source, .. } => source.kind() == std::io::ErrorKind::PermissionDenied,
-            _ => true,
-        }
     }
 }
 

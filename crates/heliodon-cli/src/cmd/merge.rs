@@ -129,11 +129,19 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<()> {
             })
             .collect::<anyhow::Result<_>>()?,
     };
-    let mut images: Vec<ZImage> = args
-        .images
-        .iter()
-        .map(|p| load_z(p, &limits))
-        .collect::<anyhow::Result<_>>()?;
+    let first = load_z(&args.images[0], &limits)?;
+    // The exposures (3 B per pixel, twice with --align), the merged radiance, the fused image
+    // and the mask (12 B each): checked against the budget before the other exposures load.
+    let (w, h) = (u64::from(first.width()), u64::from(first.height()));
+    let exposures = args.images.len() as u64 * if args.align { 2 } else { 1 };
+    heliodon_fs::memory::check(
+        || format!("merging {} exposures of {w} × {h}", args.images.len()),
+        heliodon_fs::memory::array_bytes(w * h, 3 * exposures + 36),
+    )?;
+    let mut images = vec![first];
+    for path in &args.images[1..] {
+        images.push(load_z(path, &limits)?);
+    }
     let mut shifts = vec![(0, 0); images.len()];
     let bracket_for =
         |images: Vec<ZImage>| Bracket::new(images, times.clone()).map_err(input_error);

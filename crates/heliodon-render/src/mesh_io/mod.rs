@@ -193,10 +193,19 @@ pub(crate) mod tests {
             load_mesh(Path::new("x.stl"), &lim),
             Err(MeshIoError::UnknownFormat { .. })
         ));
-        assert!(matches!(
+        assert_eq!(
             load_mesh(Path::new("/nonexistent/x.obj"), &lim),
-            Err(MeshIoError::Io { .. })
-        ));
+            Err(MeshIoError::File("no such file".into()))
+        );
+        // A link to an endless device is refused before a byte is read.
+        #[cfg(unix)]
+        {
+            let dir = tempfile::tempdir().unwrap();
+            let link = dir.path().join("zero.ply");
+            std::os::unix::fs::symlink("/dev/zero", &link).unwrap();
+            let err = load_mesh(&link, &lim).unwrap_err();
+            assert!(err.to_string().contains("character device"), "{err}");
+        }
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("t.OBJ");
         std::fs::write(&p, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();

@@ -434,6 +434,13 @@ fn unphysical_scene_values_are_refused() {
         "[[shape]]\ntype = \"sphere\"\nradius = 1\ntranslate = [1e30, 0, 0]\n",
     );
     refused(d, &["render", &s], &["shape[0]"]);
+    let s = scene(
+        d,
+        "plane",
+        "",
+        "[[shape]]\ntype = \"plane\"\nsize = [1e30, 1e30]\n",
+    );
+    refused(d, &["render", &s], &["shape[0].size"]);
     // azimuth_deg = inf is reported as the azimuth, not the zenith.
     let s = scene(d, "azimuth", "", SPHERE);
     let text = std::fs::read_to_string(d.join(&s))

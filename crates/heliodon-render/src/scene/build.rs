@@ -215,6 +215,12 @@ fn shape(key: &str, s: &ShapeDescription, base: &Path) -> Result<Shape, BuildErr
             let size = s
                 .size
                 .ok_or_else(|| invalid(format!("{key}.size"), "a plane needs size = [w, d]"))?;
+            if !size.iter().all(|v| v.abs() <= MAX_EXTENT_M) {
+                return Err(invalid(
+                    format!("{key}.size"),
+                    format!("{size:?} m: each must be within {MAX_EXTENT_M:e} m"),
+                ));
+            }
             Shape::Mesh(
                 Plane { size, transform: t }
                     .to_mesh()

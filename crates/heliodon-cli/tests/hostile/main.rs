@@ -5,7 +5,9 @@
 //!
 //! The fixtures are made here, in a fresh temporary folder per test, so the suite needs no
 //! files, root or network. Items 5, 9 and 12 of the issue (resume, inputs overwritten, output
-//! path policy) are tested with the application crate.
+//! path policy) are tested with the application crate. Unix only: it makes FIFOs and links
+//! to `/dev/zero`.
+#![cfg(unix)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

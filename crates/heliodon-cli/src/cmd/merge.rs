@@ -14,6 +14,7 @@ use heliodon_image::hdr::mertens2007::{fuse_bracket, MertensOptions};
 use heliodon_image::hdr::response::ResponseCurve;
 use heliodon_image::hdr::robertson2003::{self, RobertsonOptions};
 use heliodon_image::hdr::{Bracket, ZImage};
+use heliodon_image::write_atomic::check_writable;
 use heliodon_image::{PngTransfer, RgbImage};
 use heliodon_plot::ResponseChart;
 use serde_json::json;
@@ -64,7 +65,43 @@ fn load_z(path: &Path, limits: &heliodon_image::Limits) -> anyhow::Result<ZImage
         .map_err(|e| input_error(format!("{}: {e}", path.display())))
 }
 
+/// Checks every output before the work: the extension names a format written to it, and the
+/// file can be made. A merge then writes all its outputs or (unless the disk fails midway)
+/// none, instead of writing `-o` and failing on `--fusion`.
+fn check_outputs(args: &MergeArgs) -> anyhow::Result<()> {
+    let not_written = |path: &Path, e: &dyn std::fmt::Display| {
+        input_error(format!("{}: cannot be written: {e}", path.display()))
+    };
+    Format::from_path(&args.output).map_err(input_error)?;
+    for path in [&args.fusion, &args.mask, &args.plot_response]
+        .into_iter()
+        .flatten()
+    {
+        if Format::from_path(path).ok() != Some(Format::Png) {
+            return Err(input_error(format!(
+                "{}: PNG is written there; give a .png path",
+                path.display()
+            )));
+        }
+    }
+    let outputs = std::iter::once(&args.output).chain(
+        [
+            &args.save_response,
+            &args.plot_response,
+            &args.fusion,
+            &args.mask,
+        ]
+        .into_iter()
+        .flatten(),
+    );
+    for path in outputs {
+        check_writable(path).map_err(|e| not_written(path, &e))?;
+    }
+    Ok(())
+}
+
 pub fn run(args: &MergeArgs) -> anyhow::Result<()> {
+    check_outputs(args)?;
     let limits = limits(&args.limits)?;
     if !(args.lambda.is_finite() && args.lambda >= 0.0) {
         return Err(input_error(format!("--lambda {} must be ≥ 0", args.lambda)));
@@ -92,11 +129,19 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<()> {
             })
             .collect::<anyhow::Result<_>>()?,
     };
-    let mut images: Vec<ZImage> = args
-        .images
-        .iter()
-        .map(|p| load_z(p, &limits))
-        .collect::<anyhow::Result<_>>()?;
+    let first = load_z(&args.images[0], &limits)?;
+    // The exposures (3 B per pixel, twice with --align), the merged radiance, the fused image
+    // and the mask (12 B each): checked against the budget before the other exposures load.
+    let (w, h) = (u64::from(first.width()), u64::from(first.height()));
+    let exposures = args.images.len() as u64 * if args.align { 2 } else { 1 };
+    heliodon_fs::memory::check(
+        || format!("merging {} exposures of {w} × {h}", args.images.len()),
+        heliodon_fs::memory::array_bytes(w * h, 3 * exposures + 36),
+    )?;
+    let mut images = vec![first];
+    for path in &args.images[1..] {
+        images.push(load_z(path, &limits)?);
+    }
     let mut shifts = vec![(0, 0); images.len()];
     let bracket_for =
         |images: Vec<ZImage>| Bracket::new(images, times.clone()).map_err(input_error);

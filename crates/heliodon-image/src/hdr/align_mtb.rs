@@ -3,11 +3,32 @@
 //! exposures", J. Graphics Tools 8(2), 17–30.
 //!
 //! Each image becomes a grey image `(54 R + 183 G + 19 B) / 256` (Ward 2003), a pyramid
-//! of `levels` images halved by 2 × 2 box averaging, and at each level two bitmaps: the
-//! *threshold* bitmap `grey > median` and the *exclusion* bitmap `|grey − median| > ±4`
-//! (bits near the median are noise). From the coarsest level, the shift found so far is
-//! doubled and the nine neighbouring shifts (±1 px) tried; the error of a shift is
-//! `popcount((T_ref XOR T_img) AND E_ref AND E_img)` over bitmaps packed in `u64` words.
+//! of `levels` images halved by 2 × 2 box averaging, and at each level two bitmaps from that
+//! level's median `m`: the *threshold* bitmap `grey > m` and the *exclusion* bitmap
+//! `|grey − m| > exclusion` (Ward 2003 §3: bits within ±4 codes of the median flip with
+//! noise, so they are left out of every comparison, at every level). Where the median of
+//! either image of a pair lies among black (`< 2 exclusion`) or clipped (`> 255 − 2
+//! exclusion`) codes, both images are thresholded at another, shared percentile instead
+//! (Ward's suggestion for very dark or bright exposures): the middle of the percentiles
+//! usable in both. From the coarsest level,
+//! the shift found so far is doubled and the nine neighbouring shifts (±1 px) tried. A shift
+//! is scored by its *mismatch rate*: `popcount((T_ref XOR T_img) AND E_ref AND E_img)` over
+//! the number of pixels compared, `popcount(E_ref AND E_img)` (bitmaps packed in `u64`
+//! words; bits shifted in from outside the image are excluded, so a rate rather than a count:
+//! a count would favour large shifts that push pixels out of the comparison).
+//!
+//! Two guards keep an aligned bracket aligned (a dark or bright exposure has few pixels away
+//! from its median, and a smooth sky gives coarse levels with no mismatch at several shifts):
+//! - *ties go to the centre*: a neighbour replaces the doubled shift only with a strictly
+//!   lower rate, and a level whose bitmaps compare fewer than [`MIN_LEVEL_PIXELS`] pixels
+//!   keeps the doubled shift;
+//! - *confidence test* at full resolution: the shift found is kept only when the bitmaps
+//!   compare at least [`min_signal_pixels`] pixels at zero shift and its rate is clearly
+//!   below the zero shift's: at most [`MAX_RATE_RATIO`] of it, and lower by more than three
+//!   standard deviations of the mismatch counts (Poisson, `√(e₀ + e)` with `e₀` the
+//!   zero-shift rate times the pixels compared at the shift). Otherwise the image keeps
+//!   (0, 0).
+//!
 //! The largest shift found is `2^levels − 1` px (63 for 6 levels). Only translations.
 //!
 //! | option | meaning | default |
@@ -80,30 +101,70 @@ impl Grey {
         }
     }
 
-    fn median(&self) -> u8 {
+    fn histogram(&self) -> [usize; 256] {
         let mut histogram = [0usize; 256];
         for &v in &self.data {
             histogram[v as usize] += 1;
         }
-        let half = self.data.len().div_ceil(2);
+        histogram
+    }
+
+    /// The smallest code with at least `ceil(q n)` (≥ 1) of the `n` pixels at or below it;
+    /// `q = 0.5` is the median.
+    fn percentile(&self, q: f64) -> u8 {
+        let rank = ((q * self.data.len() as f64).ceil() as usize).max(1);
         let mut total = 0;
-        for (v, &count) in histogram.iter().enumerate() {
+        for (v, &count) in self.histogram().iter().enumerate() {
             total += count;
-            if total >= half {
+            if total >= rank {
                 return v as u8;
             }
         }
         255
     }
 
-    /// Threshold and exclusion bitmaps (module docs).
-    fn bitmaps(&self, exclusion: u8) -> (Bitmap, Bitmap) {
-        let median = i32::from(self.median());
-        let threshold = Bitmap::from_predicate(self, |v| i32::from(v) > median);
+    #[cfg(test)]
+    fn median(&self) -> u8 {
+        self.percentile(0.5)
+    }
+
+    /// Threshold and exclusion bitmaps about the `q` percentile (module docs).
+    fn bitmaps(&self, q: f64, exclusion: u8) -> (Bitmap, Bitmap) {
+        let threshold_code = i32::from(self.percentile(q));
+        let threshold = Bitmap::from_predicate(self, |v| i32::from(v) > threshold_code);
         let include = Bitmap::from_predicate(self, |v| {
-            (i32::from(v) - median).abs() > i32::from(exclusion)
+            (i32::from(v) - threshold_code).abs() > i32::from(exclusion)
         });
         (threshold, include)
+    }
+
+    /// Fractions of pixels darker than `2 exclusion` and brighter than `255 − 2 exclusion`:
+    /// a threshold there would sit in the black or clipped codes.
+    fn unusable_fractions(&self, exclusion: u8) -> (f64, f64) {
+        let histogram = self.histogram();
+        let e = 2 * usize::from(exclusion);
+        let n = self.data.len().max(1) as f64;
+        let dark: usize = histogram[..e.min(256)].iter().sum();
+        let bright: usize = histogram[(255usize.saturating_sub(e) + 1).min(256)..]
+            .iter()
+            .sum();
+        (dark as f64 / n, bright as f64 / n)
+    }
+}
+
+/// The percentile both images of a pair are thresholded at (module docs): the median,
+/// unless in either image it falls among black or clipped codes; then the middle of the
+/// percentiles that are usable in both (Ward 2003 §3 suggests another percentile for very
+/// dark or bright exposures). The same percentile in both images marks the same scene
+/// radiance, the response being monotonic.
+fn shared_percentile(a: &Grey, b: &Grey, exclusion: u8) -> f64 {
+    let (dark_a, bright_a) = a.unusable_fractions(exclusion);
+    let (dark_b, bright_b) = b.unusable_fractions(exclusion);
+    let (low, high) = (dark_a.max(dark_b), 1.0 - bright_a.max(bright_b));
+    if (low < 0.5 && 0.5 < high) || low >= high {
+        0.5
+    } else {
+        0.5 * (low + high)
     }
 }
 
@@ -195,16 +256,96 @@ impl Bitmap {
     }
 }
 
-/// `popcount((T_a XOR T_b) AND E_a AND E_b)`.
-fn difference(ta: &Bitmap, ea: &Bitmap, tb: &Bitmap, eb: &Bitmap) -> u64 {
-    ta.bits
+/// A level keeps the doubled shift from the level above when its bitmaps compare fewer
+/// pixels than this (too few to tell the nine candidates apart).
+pub const MIN_LEVEL_PIXELS: u64 = 16;
+
+/// The confidence test keeps a shift only when its mismatch rate is at most this fraction
+/// of the zero shift's.
+pub const MAX_RATE_RATIO: f64 = 0.75;
+
+/// Pixels the full-resolution bitmaps must compare at zero shift for any shift to be
+/// trusted: 0.1 % of the image, at least 64.
+pub fn min_signal_pixels(width: u32, height: u32) -> u64 {
+    (u64::from(width) * u64::from(height) / 1000).max(64)
+}
+
+/// The comparison of two images' bitmaps at one shift.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Score {
+    /// `popcount((T_a XOR T_b) AND E_a AND E_b)`.
+    mismatches: u64,
+    /// `popcount(E_a AND E_b)`.
+    compared: u64,
+}
+
+impl Score {
+    /// Mismatches per compared pixel (1 when nothing is compared).
+    fn rate(self) -> f64 {
+        if self.compared == 0 {
+            1.0
+        } else {
+            self.mismatches as f64 / self.compared as f64
+        }
+    }
+
+    /// A strictly lower mismatch rate (exact, cross-multiplied); nothing compared is never
+    /// lower.
+    fn lower_than(self, other: Score) -> bool {
+        self.compared > 0
+            && (other.compared == 0
+                || u128::from(self.mismatches) * u128::from(other.compared)
+                    < u128::from(other.mismatches) * u128::from(self.compared))
+    }
+
+    /// The confidence test (module docs): `self` (a candidate shift) clearly beats `zero`.
+    fn clearly_lower_than(self, zero: Score, min_signal: u64) -> bool {
+        if zero.compared < min_signal || !self.lower_than(zero) {
+            return false;
+        }
+        let expected_at_zero_rate = zero.rate() * self.compared as f64;
+        let found = self.mismatches as f64;
+        self.rate() <= MAX_RATE_RATIO * zero.rate()
+            && expected_at_zero_rate - found > 3.0 * (expected_at_zero_rate + found).sqrt()
+    }
+}
+
+/// Scores `(ta, ea)` against `(tb, eb)` shifted by `(dx, dy)`.
+fn score(ta: &Bitmap, ea: &Bitmap, tb: &Bitmap, eb: &Bitmap, (dx, dy): (i64, i64)) -> Score {
+    let (tb, eb) = (tb.shifted(dx, dy), eb.shifted(dx, dy));
+    let (mismatches, compared) = ta
+        .bits
         .par_iter()
         .zip(&ea.bits)
         .zip(&tb.bits)
         .zip(&eb.bits)
-        .map(|(((a, e1), b), e2)| u64::from(((a ^ b) & e1 & e2).count_ones()))
-        .sum()
+        .map(|(((a, e1), b), e2)| {
+            let both = e1 & e2;
+            (
+                u64::from(((a ^ b) & both).count_ones()),
+                u64::from(both.count_ones()),
+            )
+        })
+        .reduce(|| (0, 0), |x, y| (x.0 + y.0, x.1 + y.1));
+    Score {
+        mismatches,
+        compared,
+    }
 }
+
+/// The nine candidate offsets, the centre first and the diagonals last, so that among equal
+/// rates the smallest move wins.
+const CANDIDATES: [(i64, i64); 9] = [
+    (0, 0),
+    (-1, 0),
+    (1, 0),
+    (0, -1),
+    (0, 1),
+    (-1, -1),
+    (1, -1),
+    (-1, 1),
+    (1, 1),
+];
 
 fn pyramid(image: &ZImage, levels: usize) -> Vec<Grey> {
     let mut out = vec![Grey {
@@ -257,37 +398,47 @@ pub fn align(
     while levels > 1 && (w.min(h) as usize >> (levels - 1)) < 8 {
         levels -= 1;
     }
-    let reference_bitmaps: Vec<(Bitmap, Bitmap)> = pyramid(reference_image, levels)
-        .iter()
-        .map(|g| g.bitmaps(options.exclusion))
-        .collect();
+    let reference_pyramid = pyramid(reference_image, levels);
     let mut shifts = Vec::with_capacity(images.len());
     for (k, image) in images.iter().enumerate() {
         if k == reference {
             shifts.push((0, 0));
             continue;
         }
-        let bitmaps: Vec<(Bitmap, Bitmap)> = pyramid(image, levels)
-            .iter()
-            .map(|g| g.bitmaps(options.exclusion))
-            .collect();
-        let (mut sx, mut sy) = (0i64, 0i64);
+        let image_pyramid = pyramid(image, levels);
+        let q = shared_percentile(&reference_pyramid[0], &image_pyramid[0], options.exclusion);
+        let bitmaps_of = |p: &[Grey]| -> Vec<(Bitmap, Bitmap)> {
+            p.iter().map(|g| g.bitmaps(q, options.exclusion)).collect()
+        };
+        let (reference_bitmaps, bitmaps) =
+            (bitmaps_of(&reference_pyramid), bitmaps_of(&image_pyramid));
+        let mut shift = (0i64, 0i64);
         for level in (0..levels).rev() {
             let (tr, er) = &reference_bitmaps[level];
             let (ti, ei) = &bitmaps[level];
-            let (cx, cy) = (2 * sx, 2 * sy);
-            let mut best = (u64::MAX, cx, cy);
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    let (tx, ty) = (cx + dx, cy + dy);
-                    let err = difference(tr, er, &ti.shifted(tx, ty), &ei.shifted(tx, ty));
-                    if err < best.0 {
-                        best = (err, tx, ty);
+            let centre = (2 * shift.0, 2 * shift.1);
+            let mut best = (score(tr, er, ti, ei, centre), centre);
+            if best.0.compared >= MIN_LEVEL_PIXELS {
+                for (dx, dy) in &CANDIDATES[1..] {
+                    let candidate = (centre.0 + dx, centre.1 + dy);
+                    let s = score(tr, er, ti, ei, candidate);
+                    if s.lower_than(best.0) {
+                        best = (s, candidate);
                     }
                 }
             }
-            (sx, sy) = (best.1, best.2);
+            shift = best.1;
         }
+        if shift != (0, 0) {
+            let (tr, er) = &reference_bitmaps[0];
+            let (ti, ei) = &bitmaps[0];
+            let found = score(tr, er, ti, ei, shift);
+            let zero = score(tr, er, ti, ei, (0, 0));
+            if !found.clearly_lower_than(zero, min_signal_pixels(w, h)) {
+                shift = (0, 0);
+            }
+        }
+        let (sx, sy) = shift;
         shifts.push((sx as i32, sy as i32));
     }
     Ok(shifts)
@@ -330,8 +481,9 @@ pub fn apply_shifts(images: &[ZImage], shifts: &[(i32, i32)]) -> Result<Vec<ZIma
 
 #[cfg(test)]
 mod tests {
-    use super::super::synthetic::Rng;
+    use super::super::synthetic::{Camera, Rng, SyntheticScene};
     use super::*;
+    use crate::RgbImage;
 
     /// Multi-octave value noise, codes about 0..=2: cells of 32 and 16 px interpolated
     /// bilinearly, cells of 8, 4 and 2 px constant (sharp edges, as natural images have).
@@ -383,6 +535,175 @@ mod tests {
             }
         }
         ZImage::from_vec(w as u32, h as u32, data).unwrap()
+    }
+
+    /// A bracket of `offsets.len()` exposures one stop apart from `t0` (s) of the radiance
+    /// `radiance` (`cw` px wide), through [`Camera::Gamma22`] with Gaussian noise of `noise`
+    /// codes (synthetic.rs); exposure `k` is the `w × h` crop at (16, 16) + `offsets[k]`, so
+    /// the shift aligning it with an uncropped one is `offsets[k]`.
+    fn bracket_of(
+        radiance: &[f64],
+        cw: usize,
+        (w, h): (usize, usize),
+        offsets: &[(i64, i64)],
+        t0: f64,
+        noise: f64,
+    ) -> Vec<ZImage> {
+        let ch = radiance.len() / cw;
+        let data = radiance.iter().flat_map(|&e| [e as f32; 3]).collect();
+        let truth = RgbImage::from_vec(cw as u32, ch as u32, data).unwrap();
+        let scene = SyntheticScene::from_image(truth, offsets.len(), t0);
+        let full = scene.bracket(Camera::Gamma22, noise, 7);
+        full.images()
+            .iter()
+            .zip(offsets)
+            .map(|(im, &(ox, oy))| {
+                let mut data = Vec::with_capacity(w * h * 3);
+                for y in 0..h {
+                    let row = (16 + oy) as usize + y;
+                    let start = (row * cw + (16 + ox) as usize) * 3;
+                    data.extend_from_slice(&im.data()[start..start + w * 3]);
+                }
+                ZImage::from_vec(w as u32, h as u32, data).unwrap()
+            })
+            .collect()
+    }
+
+    /// Textured radiance `10^(2 (v − 1))`, v the value noise of [`canvas`] (about 0.01 to
+    /// 100, the range of an outdoor scene).
+    fn textured(width: usize, height: usize) -> Vec<f64> {
+        canvas(width, height, 5)
+            .iter()
+            .map(|v| 10f64.powf(2.0 * (v - 1.0)))
+            .collect()
+    }
+
+    /// A sunrise-like panorama: a smooth sky brightening towards a sun near the horizon
+    /// (radiance 1 to about 60), above a dark, faintly textured ground (about 0.02).
+    fn sky(width: usize, height: usize) -> Vec<f64> {
+        let texture = canvas(width, height, 11);
+        let horizon = height as f64 * 0.55;
+        let (sun_x, sun_y) = (width as f64 * 0.3, horizon - 6.0);
+        (0..width * height)
+            .map(|i| {
+                let (x, y) = ((i % width) as f64, (i / width) as f64);
+                if y < horizon {
+                    let d2 = (x - sun_x).powi(2) + (y - sun_y).powi(2);
+                    1.0 + 3.0 * y / horizon + 60.0 * (-d2 / 400.0).exp()
+                } else {
+                    0.02 * (1.0 + 0.3 * texture[i])
+                }
+            })
+            .collect()
+    }
+
+    /// Median grey code of an image (for the tests' own checks of how dark a frame is).
+    fn median_code(image: &ZImage) -> u8 {
+        Grey {
+            width: image.width() as usize,
+            height: image.height() as usize,
+            data: grey(image),
+        }
+        .median()
+    }
+
+    #[test]
+    fn aligned_dark_bright_and_sky_brackets_come_back_unchanged() {
+        let (cw, ch) = (192, 160);
+        let size = (160, 128);
+        let still = [(0, 0); 5];
+        // Dark: 1/1000 s to 1/60 s, the darkest frame's median grey code 11; bright: 1/4 s to
+        // 4 s, the brightest nearly all clipped.
+        let dark = bracket_of(&textured(cw, ch), cw, size, &still, 1e-3, 1.0);
+        let bright = bracket_of(&textured(cw, ch), cw, size, &still, 0.25, 1.0);
+        // The sky as in docs/make-hdr-images.sh: seven stops from 0.01 s, no noise (a
+        // rendered bracket), the darkest frame's median code 22.
+        let sky_bracket = bracket_of(&sky(cw, ch), cw, size, &[(0, 0); 7], 0.01, 0.0);
+        assert!(median_code(&dark[0]) <= 12, "{}", median_code(&dark[0]));
+        assert!(
+            median_code(&bright[4]) >= 250,
+            "{}",
+            median_code(&bright[4])
+        );
+        for (name, images) in [("dark", dark), ("bright", bright), ("sky", sky_bracket)] {
+            let reference = images.len() / 2;
+            let shifts = align(&images, reference, &MtbOptions::default()).unwrap();
+            assert_eq!(shifts, vec![(0, 0); images.len()], "{name} bracket");
+        }
+    }
+
+    #[test]
+    fn shifts_of_a_few_pixels_are_undone_on_dark_and_bright_brackets() {
+        let (cw, ch) = (192, 160);
+        let size = (160, 128);
+        let offsets = [(2, -3), (-4, 1), (0, 0), (3, 3), (-1, -2)];
+        for (name, t0) in [("dark", 1e-3), ("bright", 0.25)] {
+            let images = bracket_of(&textured(cw, ch), cw, size, &offsets, t0, 1.0);
+            let shifts = align(&images, 2, &MtbOptions::default()).unwrap();
+            let expected: Vec<(i32, i32)> =
+                offsets.iter().map(|&(x, y)| (x as i32, y as i32)).collect();
+            assert_eq!(shifts, expected, "{name} bracket");
+            // Once shifted, the bracket is aligned and stays so.
+            let aligned = apply_shifts(&images, &shifts).unwrap();
+            let again = align(&aligned, 2, &MtbOptions::default()).unwrap();
+            assert_eq!(again, vec![(0, 0); 5], "{name} bracket, aligned");
+        }
+    }
+
+    #[test]
+    fn featureless_or_black_frames_keep_zero_shift() {
+        // Noise only: every bitmap bit is a coin toss, so no shift is trusted.
+        let flat = bracket_of(
+            &vec![1.0; 192 * 160],
+            192,
+            (160, 128),
+            &[(0, 0); 3],
+            0.1,
+            2.0,
+        );
+        assert_eq!(
+            align(&flat, 1, &MtbOptions::default()).unwrap(),
+            vec![(0, 0); 3]
+        );
+        // A black frame (all codes 0 or 1) against a textured one: nothing to align on.
+        let mut images = bracket_of(
+            &textured(192, 160),
+            192,
+            (160, 128),
+            &[(2, 1); 2],
+            0.05,
+            0.0,
+        );
+        images[0] = ZImage::from_vec(160, 128, vec![0; 160 * 128 * 3]).unwrap();
+        assert_eq!(
+            align(&images, 1, &MtbOptions::default()).unwrap(),
+            vec![(0, 0); 2]
+        );
+    }
+
+    #[test]
+    fn the_docs_bracket_stays_aligned() {
+        // docs/make-hdr-images.sh's bracket (exposures 0, 2, 4, 6 are kept in docs/images):
+        // tone mapped from one panorama, so aligned; the darkest frame's median code is 11.
+        let options = crate::codec::ReadOptions {
+            png: crate::PngTransfer::Encoded,
+            ..Default::default()
+        };
+        let images: Vec<ZImage> = [0, 2, 4, 6]
+            .iter()
+            .map(|k| {
+                let path = format!(
+                    "{}/../../docs/images/hdr-bracket-{k}.png",
+                    env!("CARGO_MANIFEST_DIR")
+                );
+                let decoded =
+                    crate::codec::read_with(path, &crate::Limits::default(), &options).unwrap();
+                ZImage::from_encoded(&decoded.image).unwrap()
+            })
+            .collect();
+        assert_eq!(median_code(&images[0]), 11);
+        let shifts = align(&images, 2, &MtbOptions::default()).unwrap();
+        assert_eq!(shifts, vec![(0, 0); 4]);
     }
 
     #[test]

@@ -229,39 +229,47 @@ pub(crate) fn luminances(image: &RgbImage) -> Vec<f32> {
         .collect()
 }
 
-/// Statistics of a luminance buffer: minimum, maximum and log-average over all pixels.
+/// Statistics of a luminance buffer: minimum and maximum over all pixels, log-average over
+/// the lit ones.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct LuminanceStats {
     /// Smallest luminance.
     pub min: f32,
     /// Largest luminance.
     pub max: f32,
-    /// `exp(mean(ln(δ + L)))` (Reinhard et al. 2002, eq. 1).
+    /// `exp(mean(ln(δ + L)))` over the pixels with `L > 0` (Reinhard et al. 2002, eq. 1,
+    /// metered on the non-black pixels): black pixels, e.g. the ground under a rendered
+    /// sky dome, would otherwise each add `ln δ` (−13.8 for δ = 10⁻⁶) and drag the key down
+    /// by orders of magnitude, so that the lit half blows out. `δ` when no pixel is lit.
     pub log_average: f32,
 }
 
-/// Minimum, maximum and log-average (with offset `delta`) of `lum`; 0, 0, `delta` when empty.
+/// Minimum, maximum and log-average (with offset `delta`, over the pixels with `L > 0`) of
+/// `lum`; 0, 0, `delta` when empty.
 pub(crate) fn luminance_stats(lum: &[f32], delta: f32) -> LuminanceStats {
     // `ln` in f32 per sample (relative error ~1e-7), summed in f32 over blocks of 64 and
     // the block sums in f64, so that the rounding of the sum stays far below f32's.
-    let (min, max, log_sum) = lum
+    let (min, max, log_sum, lit) = lum
         .par_chunks(ROW_CHUNK)
         .map(|chunk| {
-            let (mut lo, mut hi, mut sum) = (f32::INFINITY, 0.0f32, 0.0f64);
+            let (mut lo, mut hi, mut sum, mut lit) = (f32::INFINITY, 0.0f32, 0.0f64, 0usize);
             for block in chunk.chunks(64) {
                 let mut part = 0.0f32;
                 for &l in block {
                     lo = lo.min(l);
                     hi = hi.max(l);
-                    part += (delta + l).ln();
+                    if l > 0.0 {
+                        part += (delta + l).ln();
+                        lit += 1;
+                    }
                 }
                 sum += f64::from(part);
             }
-            (lo, hi, sum)
+            (lo, hi, sum, lit)
         })
         .reduce(
-            || (f32::INFINITY, 0.0, 0.0),
-            |a, b| (a.0.min(b.0), a.1.max(b.1), a.2 + b.2),
+            || (f32::INFINITY, 0.0, 0.0, 0),
+            |a, b| (a.0.min(b.0), a.1.max(b.1), a.2 + b.2, a.3 + b.3),
         );
     if lum.is_empty() {
         return LuminanceStats {
@@ -273,7 +281,11 @@ pub(crate) fn luminance_stats(lum: &[f32], delta: f32) -> LuminanceStats {
     LuminanceStats {
         min,
         max,
-        log_average: (log_sum / lum.len() as f64).exp() as f32,
+        log_average: if lit == 0 {
+            delta
+        } else {
+            (log_sum / lit as f64).exp() as f32
+        },
     }
 }
 
@@ -712,6 +724,50 @@ pub(crate) mod tests {
             }
             assert!(mapped[mapped.len() - 2] > mapped[1], "{name} is flat");
         }
+    }
+
+    /// The log-average meters the lit pixels: black ones change nothing (Reinhard 2002
+    /// eq. 1 over the non-black pixels; with δ = 0 the geometric mean of 1, 4 is 2).
+    #[test]
+    fn log_average_ignores_black_pixels() {
+        let stats = luminance_stats(&[0.0, 1.0, 0.0, 4.0, 0.0], 0.0);
+        assert!(
+            (stats.log_average - 2.0).abs() < 1e-6,
+            "{}",
+            stats.log_average
+        );
+        assert_eq!((stats.min, stats.max), (0.0, 4.0));
+        assert_eq!(luminance_stats(&[0.0; 4], 1e-6).log_average, 1e-6);
+    }
+
+    /// A sky whose lower half is black (a rendered dome, nothing below the horizon) maps,
+    /// with the default operator, its upper half exactly as the sky alone: before the
+    /// metering on lit pixels, the black half took the key from ≈ 1 to ≈ 10⁻³ and every
+    /// sky pixel came out white.
+    #[test]
+    fn black_ground_does_not_blow_out_the_sky() {
+        let (w, h) = (16, 8);
+        let sky_value = |x: u32, y: u32| 0.5 + 0.1 * x as f32 + 0.2 * y as f32;
+        let mut half = RgbImage::new(w, h);
+        let mut sky = RgbImage::new(w, h / 2);
+        for y in 0..h / 2 {
+            for x in 0..w {
+                let v = sky_value(x, y);
+                half.set(x, y, [v, v, 1.2 * v]);
+                sky.set(x, y, [v, v, 1.2 * v]);
+            }
+        }
+        let op: Operator = "reinhard2002".parse().unwrap();
+        let (mapped_half, mapped_sky) = (op.map(&half), op.map(&sky));
+        for y in 0..h / 2 {
+            for x in 0..w {
+                assert_eq!(mapped_half.get(x, y), mapped_sky.get(x, y), "({x}, {y})");
+            }
+        }
+        assert_eq!(mapped_half.get(3, h - 1), [0.0; 3]);
+        // Not blown out: the sky's darkest pixel is mid-grey, far from white.
+        let darkest = mapped_half.get(0, 0)[1];
+        assert!((0.2..0.8).contains(&darkest), "{darkest}");
     }
 
     #[test]

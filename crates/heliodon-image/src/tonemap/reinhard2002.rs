@@ -11,6 +11,9 @@
 //! L_d(x, y) = L (1 + L / L_white²) / (1 + L)               (eq. 4; eq. 3 is L / (1 + L))
 //! ```
 //!
+//! The sum of eq. 1 runs over the N pixels with `L_w > 0`: black pixels (a sky dome's empty
+//! ground) would each add `ln δ` and darken the key by orders of magnitude.
+//!
 //! `L_white` is the smallest scaled luminance that maps to white; by default the largest
 //! `L` of the image, so the brightest pixel is exactly 1.
 //!

@@ -22,18 +22,27 @@ use heliodon_image::draw::{
 };
 use heliodon_image::RgbImage;
 
-/// Colours of the day curves, cycled: Okabe and Ito's colour-blind-safe palette
-/// ("Color Universal Design", J\*FLY 2008, fig. 16), sRGB 8-bit values / 255, ordered
-/// for contrast on white (its yellow last).
-const DAY_COLORS: [[f32; 3]; 8] = [
-    [213.0 / 255.0, 94.0 / 255.0, 0.0],            // vermillion
-    [0.0, 114.0 / 255.0, 178.0 / 255.0],           // blue
-    [0.0, 158.0 / 255.0, 115.0 / 255.0],           // bluish green
-    [230.0 / 255.0, 159.0 / 255.0, 0.0],           // orange
-    [204.0 / 255.0, 121.0 / 255.0, 167.0 / 255.0], // reddish purple
-    [86.0 / 255.0, 180.0 / 255.0, 233.0 / 255.0],  // sky blue
-    [0.0, 0.0, 0.0],                               // black
-    [240.0 / 255.0, 228.0 / 255.0, 66.0 / 255.0],  // yellow
+/// Colours of the day curves, cycled: twelve, one per month of the usual 21st-of-each-month
+/// chart, on a hue circle of Oklab (B. Ottosson, "A perceptual color space for image
+/// processing", 2020) at lightness L = 0.62 and chroma C = 0.125, hue h = 40° + 30° i
+/// (January orange-red round to December rose, so the year closes on itself), converted
+/// to sRGB 8-bit values / 255, the two cyan hues clipped to the gamut. Equal lightness
+/// and 30° steps keep neighbours apart (ΔE_OK ≈ 0.065) and every colour readable on white;
+/// months with nearly the same path (January and November, May and July) are 60° or more
+/// apart.
+const DAY_COLORS: [[f32; 3]; 12] = [
+    [196.0 / 255.0, 105.0 / 255.0, 73.0 / 255.0],  // h = 40°
+    [181.0 / 255.0, 119.0 / 255.0, 28.0 / 255.0],  // h = 70°
+    [152.0 / 255.0, 135.0 / 255.0, 16.0 / 255.0],  // h = 100°
+    [109.0 / 255.0, 149.0 / 255.0, 62.0 / 255.0],  // h = 130°
+    [43.0 / 255.0, 157.0 / 255.0, 108.0 / 255.0],  // h = 160°
+    [0.0, 157.0 / 255.0, 151.0 / 255.0],           // h = 190°
+    [0.0, 150.0 / 255.0, 186.0 / 255.0],           // h = 220°
+    [69.0 / 255.0, 138.0 / 255.0, 206.0 / 255.0],  // h = 250°
+    [120.0 / 255.0, 124.0 / 255.0, 208.0 / 255.0], // h = 280°
+    [157.0 / 255.0, 111.0 / 255.0, 190.0 / 255.0], // h = 310°
+    [183.0 / 255.0, 102.0 / 255.0, 158.0 / 255.0], // h = 340°
+    [197.0 / 255.0, 99.0 / 255.0, 117.0 / 255.0],  // h = 10°
 ];
 const HOUR_CURVE: [f32; 3] = [0.6; 3];
 const HOUR_LABEL: [f32; 3] = [0.35; 3];
@@ -372,6 +381,79 @@ mod tests {
         let legend_x = layout.left + layout.plot_width + GLYPH_SIZE * layout.scale + 2;
         let legend_y = layout.top + GLYPH_SIZE * layout.scale / 2;
         assert_eq!(image.get(legend_x, legend_y), DAY_COLORS[0]);
+    }
+
+    /// sRGB-encoded → Oklab (Ottosson 2020: the sRGB EOTF, his M₁ to LMS, cube roots,
+    /// his M₂), to measure how far apart two colours look.
+    fn oklab(c: [f32; 3]) -> [f64; 3] {
+        let lin = c.map(|v| {
+            let v = f64::from(v);
+            if v <= 0.04045 {
+                v / 12.92
+            } else {
+                ((v + 0.055) / 1.055).powf(2.4)
+            }
+        });
+        let lms = [
+            0.4122214708 * lin[0] + 0.5363325363 * lin[1] + 0.0514459929 * lin[2],
+            0.2119034982 * lin[0] + 0.6806995451 * lin[1] + 0.1073969566 * lin[2],
+            0.0883024619 * lin[0] + 0.2817188376 * lin[1] + 0.6299787005 * lin[2],
+        ]
+        .map(f64::cbrt);
+        [
+            0.2104542553 * lms[0] + 0.7936177850 * lms[1] - 0.0040720468 * lms[2],
+            1.9779984951 * lms[0] - 2.4285922050 * lms[1] + 0.4505937099 * lms[2],
+            0.0259040371 * lms[0] + 0.7827717662 * lms[1] - 0.8086757660 * lms[2],
+        ]
+    }
+
+    /// A chart of twelve months shows twelve legend swatches, pairwise clearly different
+    /// (ΔE_OK ≥ 0.05, about 2.5 just-noticeable differences) and readable on white
+    /// (Oklab L ≤ 0.7).
+    #[test]
+    fn twelve_months_get_twelve_distinct_colours() {
+        let months = [
+            "Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec",
+        ];
+        let chart = SunPathChart {
+            day_curves: months
+                .iter()
+                .enumerate()
+                .map(|(i, m)| {
+                    let el = 10.0 + 4.0 * i as f64;
+                    (m.to_string(), vec![(120.0, el), (240.0, el)])
+                })
+                .collect(),
+            ..SunPathChart::default()
+        };
+        let image = chart.render(900, 600).unwrap();
+        let layout = chart.layout(900, 600);
+        let glyph = GLYPH_SIZE * layout.scale;
+        let x = layout.left + layout.plot_width + glyph + 2;
+        let swatches: Vec<[f32; 3]> = (0..12)
+            .map(|i| image.get(x, layout.top + i * (glyph + glyph / 2) + glyph / 2))
+            .collect();
+        for (i, c) in swatches.iter().enumerate() {
+            let lab = oklab(*c);
+            assert!(
+                lab[0] <= 0.7,
+                "{} is too light on white: {lab:?}",
+                months[i]
+            );
+            for (j, d) in swatches.iter().enumerate().skip(i + 1) {
+                let other = oklab(*d);
+                let distance = (0..3)
+                    .map(|k| (lab[k] - other[k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                assert!(
+                    distance >= 0.05,
+                    "{} and {}: ΔE_OK {distance:.3}",
+                    months[i],
+                    months[j]
+                );
+            }
+        }
     }
 
     /// A curve crossing the seam is split, not drawn across the whole plot.

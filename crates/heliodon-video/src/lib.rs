@@ -14,7 +14,12 @@
 //!   length-prefixed NAL units (ISO/IEC 14496-15 §5.3);
 //! - one timescale (90 kHz) for movie and track; frame `i` starts at `round(i · 90000 /
 //!   fps)` ticks, so the durations add up to `frames / fps` seconds exactly to the tick;
-//! - an IDR frame every second (seeking), no skipped frames.
+//! - an IDR frame every second (seeking), no skipped frames, no rate control: every frame at
+//!   OpenH264's base quantiser, QP 26 (a day sequence's frames differ much and are few, so a
+//!   constant quality suits it better than a bitrate; the encoder also warns on stderr when
+//!   rate control runs without frame skipping, and nothing below the CLI prints). About
+//!   41 dB PSNR and 0.9 kB a frame on a smooth synthetic day, 35 dB and 2 kB a frame on a
+//!   detailed panorama, at 480 × 360 (`cargo bench -p heliodon-video`).
 //!
 //! The encoded stream stays in memory (tens of kB per 480 × 360 frame) until
 //! [`Mp4Writer::finish`] writes the file atomically (a temporary file beside it, renamed:

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use heliodon_image::RgbImage;
 use mp4::{AvcConfig, FourCC, MediaConfig, Mp4Config, Mp4Sample, TrackConfig, TrackType};
 use openh264::encoder::{
-    BitRate, ColorPrimaries, Encoder, EncoderConfig, FrameRate, FrameType, IntraFramePeriod,
+    ColorPrimaries, Encoder, EncoderConfig, FrameRate, FrameType, IntraFramePeriod,
     MatrixCoefficients, RateControlMode, TransferCharacteristics, VuiConfig,
 };
 use openh264::formats::{RgbSliceU8, YUVBuffer};
@@ -28,11 +28,6 @@ pub const MAX_WIDTH: u32 = 4096;
 pub const MAX_HEIGHT: u32 = 2304;
 /// Largest frame rate (frames per second).
 pub const MAX_FPS: f64 = 240.0;
-
-/// Target bits per pixel and frame for the encoder's rate control: 0.3 keeps a
-/// sunrise-to-sunset sequence, whose frames differ much, near 40 dB PSNR at 480 × 360
-/// (measured by the tests; crate README).
-const BITS_PER_PIXEL: f64 = 0.3;
 
 /// Writes display-referred frames as an H.264 MP4 (crate docs).
 pub struct Mp4Writer {
@@ -87,12 +82,9 @@ impl Mp4Writer {
         if !(fps.is_finite() && fps > 0.0 && fps <= MAX_FPS) {
             return Err(VideoError::InvalidFps { fps });
         }
-        let pixels_per_second = f64::from(video_size.0) * f64::from(video_size.1) * fps;
-        let bitrate = (BITS_PER_PIXEL * pixels_per_second).clamp(100e3, 100e6) as u32;
         let config = EncoderConfig::new()
             .max_frame_rate(FrameRate::from_hz(fps as f32))
-            .bitrate(BitRate::from_bps(bitrate))
-            .rate_control_mode(RateControlMode::Quality)
+            .rate_control_mode(RateControlMode::Off)
             .skip_frames(false)
             .intra_frame_period(IntraFramePeriod::from_num_frames(fps.ceil() as u32))
             .vui(

@@ -170,7 +170,7 @@ impl TableResolution {
                 });
             }
         }
-        if self.sky_elevation % 2 != 0 {
+        if !self.sky_elevation.is_multiple_of(2) {
             return Err(AtmosphereError::Resolution {
                 name: "sky_elevation (must be even)",
                 value: self.sky_elevation,

@@ -203,7 +203,7 @@ impl Bitmap {
     fn shifted(&self, dx: i64, dy: i64) -> Bitmap {
         let words = self.words;
         let mut bits = vec![0u64; self.bits.len()];
-        let tail_mask = if self.width % 64 == 0 {
+        let tail_mask = if self.width.is_multiple_of(64) {
             u64::MAX
         } else {
             (1u64 << (self.width % 64)) - 1

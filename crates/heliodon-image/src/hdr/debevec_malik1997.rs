@@ -355,7 +355,7 @@ pub fn solve_channel(
     weights: &[f64; 256],
 ) -> Option<[f64; 256]> {
     let p = ln_dt.len();
-    if p == 0 || z.len() % p != 0 {
+    if p == 0 || !z.len().is_multiple_of(p) {
         return None;
     }
     let mut s = DMatrix::<f64>::zeros(256, 256);

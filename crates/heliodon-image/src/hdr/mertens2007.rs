@@ -123,7 +123,7 @@ fn expand_row<const CH: usize>(src: &[f32], w: usize, dst: &mut [f32]) {
         let mut acc = [0.0f32; CH];
         for (i, k) in KERNEL.iter().enumerate() {
             let f = mirror(x as i64 + i as i64 - 2, w);
-            if f % 2 == 0 && f / 2 < sw {
+            if f.is_multiple_of(2) && f / 2 < sw {
                 for c in 0..CH {
                     acc[c] += 2.0 * k * src[(f / 2) * CH + c];
                 }
@@ -197,7 +197,7 @@ impl Plane {
                 up.fill(0.0);
                 for (i, k) in KERNEL.iter().enumerate() {
                     let f = mirror(y as i64 + i as i64 - 2, h);
-                    if f % 2 == 0 && f / 2 < self.height {
+                    if f.is_multiple_of(2) && f / 2 < self.height {
                         let src = &tmp[(f / 2) * w * ch..(f / 2 + 1) * w * ch];
                         let k2 = 2.0 * k;
                         for (o, s) in up.iter_mut().zip(src) {
@@ -515,7 +515,7 @@ mod tests {
                             k * src[mirror(2 * x as i64 + i as i64 - 2, w)]
                         } else {
                             let f = mirror(x as i64 + i as i64 - 2, w);
-                            if f % 2 == 0 && f / 2 < sw {
+                            if f.is_multiple_of(2) && f / 2 < sw {
                                 2.0 * k * src[f / 2]
                             } else {
                                 0.0

@@ -11,7 +11,9 @@
 //! exclusion`) codes, both images are thresholded at another, shared percentile instead
 //! (Ward's suggestion for very dark or bright exposures): the middle of the percentiles
 //! usable in both. From the coarsest level,
-//! the shift found so far is doubled and the nine neighbouring shifts (±1 px) tried. A shift
+//! the shift found so far is doubled and the nine neighbouring shifts (±1 px) tried, the
+//! search moving on from a better neighbour until the centre is best (at most
+//! [`MAX_STEPS_PER_LEVEL`] moves; Ward takes one step). A shift
 //! is scored by its *mismatch rate*: `popcount((T_ref XOR T_img) AND E_ref AND E_img)` over
 //! the number of pixels compared, `popcount(E_ref AND E_img)` (bitmaps packed in `u64`
 //! words; bits shifted in from outside the image are excluded, so a rate rather than a count:
@@ -29,7 +31,7 @@
 //!   zero-shift rate times the pixels compared at the shift). Otherwise the image keeps
 //!   (0, 0).
 //!
-//! The largest shift found is `2^levels − 1` px (63 for 6 levels). Only translations.
+//! The largest shift found is about `2^levels − 1` px (63 for 6 levels). Only translations.
 //!
 //! | option | meaning | default |
 //! | --- | --- | --- |
@@ -333,6 +335,12 @@ fn score(ta: &Bitmap, ea: &Bitmap, tb: &Bitmap, eb: &Bitmap, (dx, dy): (i64, i64
     }
 }
 
+/// Moves of the ±1 px search at one level: it goes on from the best neighbour until the
+/// centre is best. Coarse levels tie (a sub-pixel shift leaves their bitmaps unchanged) and
+/// ties stay at the centre, so a level may start up to one pixel per coarser level off;
+/// Ward's single step would leave that error in place.
+pub const MAX_STEPS_PER_LEVEL: usize = 8;
+
 /// The nine candidate offsets, the centre first and the diagonals last, so that among equal
 /// rates the smallest move wins.
 const CANDIDATES: [(i64, i64); 9] = [
@@ -416,15 +424,21 @@ pub fn align(
         for level in (0..levels).rev() {
             let (tr, er) = &reference_bitmaps[level];
             let (ti, ei) = &bitmaps[level];
-            let centre = (2 * shift.0, 2 * shift.1);
+            let mut centre = (2 * shift.0, 2 * shift.1);
             let mut best = (score(tr, er, ti, ei, centre), centre);
             if best.0.compared >= MIN_LEVEL_PIXELS {
-                for (dx, dy) in &CANDIDATES[1..] {
-                    let candidate = (centre.0 + dx, centre.1 + dy);
-                    let s = score(tr, er, ti, ei, candidate);
-                    if s.lower_than(best.0) {
-                        best = (s, candidate);
+                for _ in 0..MAX_STEPS_PER_LEVEL {
+                    for (dx, dy) in &CANDIDATES[1..] {
+                        let candidate = (centre.0 + dx, centre.1 + dy);
+                        let s = score(tr, er, ti, ei, candidate);
+                        if s.lower_than(best.0) {
+                            best = (s, candidate);
+                        }
                     }
+                    if best.1 == centre {
+                        break;
+                    }
+                    centre = best.1;
                 }
             }
             shift = best.1;
@@ -681,15 +695,36 @@ mod tests {
         );
     }
 
+    /// The docs bracket (below) with its exposures cropped at different offsets: its smooth
+    /// sky makes the coarse levels tie, so the search must go on at the fine ones.
     #[test]
-    fn the_docs_bracket_stays_aligned() {
-        // docs/make-hdr-images.sh's bracket (exposures 0, 2, 4, 6 are kept in docs/images):
-        // tone mapped from one panorama, so aligned; the darkest frame's median code is 11.
+    fn shifts_of_the_docs_bracket_are_undone() {
+        let offsets = [(3i64, -2i64), (-4, 1), (0, 0), (2, 3)];
+        let images: Vec<ZImage> = docs_bracket()
+            .iter()
+            .zip(offsets)
+            .map(|(im, (ox, oy))| {
+                let (w, h) = (im.width() as usize - 16, im.height() as usize - 16);
+                let mut data = Vec::with_capacity(w * h * 3);
+                for y in 0..h {
+                    let row = (8 + oy) as usize + y;
+                    let start = (row * im.width() as usize + (8 + ox) as usize) * 3;
+                    data.extend_from_slice(&im.data()[start..start + w * 3]);
+                }
+                ZImage::from_vec(w as u32, h as u32, data).unwrap()
+            })
+            .collect();
+        let shifts = align(&images, 2, &MtbOptions::default()).unwrap();
+        assert_eq!(shifts, vec![(3, -2), (-4, 1), (0, 0), (2, 3)]);
+    }
+
+    /// docs/make-hdr-images.sh's bracket (exposures 0, 2, 4, 6 are kept in docs/images).
+    fn docs_bracket() -> Vec<ZImage> {
         let options = crate::codec::ReadOptions {
             png: crate::PngTransfer::Encoded,
             ..Default::default()
         };
-        let images: Vec<ZImage> = [0, 2, 4, 6]
+        [0, 2, 4, 6]
             .iter()
             .map(|k| {
                 let path = format!(
@@ -700,7 +735,13 @@ mod tests {
                     crate::codec::read_with(path, &crate::Limits::default(), &options).unwrap();
                 ZImage::from_encoded(&decoded.image).unwrap()
             })
-            .collect();
+            .collect()
+    }
+
+    #[test]
+    fn the_docs_bracket_stays_aligned() {
+        // Tone mapped from one panorama, so aligned; the darkest frame's median code is 11.
+        let images = docs_bracket();
         assert_eq!(median_code(&images[0]), 11);
         let shifts = align(&images, 2, &MtbOptions::default()).unwrap();
         assert_eq!(shifts, vec![(0, 0); 4]);

@@ -18,6 +18,7 @@ pub mod model;
 pub mod preetham1999;
 pub mod solar_disk;
 pub mod sun;
+pub mod sun_events;
 pub mod sun_path;
 
 pub use error::SkyError;

@@ -182,15 +182,36 @@ pub enum HoldoutArg {
     Lecture,
 }
 
+/// How a sequence is exposed on the command line (`[tonemap] exposure_mode`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ExposureModeArg {
+    /// One camera exposure for every frame (metered once on the frame with the highest sun,
+    /// or --ev100): morning and evening come out darker than noon.
+    Sequence,
+    /// Each frame metered on itself.
+    PerFrame,
+}
+
 /// `heliodon render`
 #[derive(Debug, Args)]
 pub struct RenderArgs {
     /// Scene file (TOML); paths inside are relative to it.
     pub scene: PathBuf,
-    /// Frames of an [animation] to render, A..B (inclusive, 0-based) or a single N; frames whose
-    /// output already exists are skipped, so jobs can be split across machines.
-    #[arg(long)]
+    /// Frames of an [animation] to render, A..B (inclusive, 0-based) or a single N.
+    #[arg(long, value_name = "A..B")]
+    pub frame_range: Option<String>,
+    /// Deprecated spelling of --frame-range (--frames is a count elsewhere).
+    #[arg(long, hide = true)]
     pub frames: Option<String>,
+    /// Render only shard I of N of the frames (0-based), for a farm; default from
+    /// JOB_COMPLETION_INDEX/JOB_COMPLETION_COUNT (Kubernetes Indexed Job) or
+    /// SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT (SLURM array). A shard writes frames only;
+    /// --assemble makes the sheet and animation.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Make the contact sheet and animation from the frames on disk (rendering nothing).
+    #[arg(long)]
+    pub assemble: bool,
     /// Samples per pixel (overrides [film].spp).
     #[arg(long)]
     pub spp: Option<u32>,
@@ -200,12 +221,27 @@ pub struct RenderArgs {
     /// Random seed (overrides [film].seed).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Quick look: a quarter of the pixels and 4 samples per pixel.
+    /// Quick look: a quarter of the pixels and 4 samples per pixel, written beside the
+    /// real frames (`<stem>_preview…`), never over them.
     #[arg(long)]
     pub preview: bool,
-    /// Re-render frames whose output exists.
+    /// Re-render frames even when they are up to date (by default a frame is re-rendered
+    /// exactly when its scene, inputs, options or heliodon version changed).
+    #[arg(long, alias = "overwrite")]
+    pub force: bool,
+    /// Output instead of [film].output (may lie anywhere).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Create every missing folder of the output (without it, only the last level).
     #[arg(long)]
-    pub overwrite: bool,
+    pub mkdir: bool,
+    /// Exposure of a sequence (overrides [tonemap].exposure_mode).
+    #[arg(long, value_enum)]
+    pub exposure_mode: Option<ExposureModeArg>,
+    /// Camera exposure of a sequence in EV at ISO 100 instead of metering (overrides
+    /// [tonemap].ev100).
+    #[arg(long, allow_hyphen_values = true)]
+    pub ev100: Option<f64>,
     /// Turn multiple importance sampling off (light sampling only), to compare.
     #[arg(long)]
     pub no_mis: bool,
@@ -398,6 +434,33 @@ pub enum SunCommand {
     Path(SunPathArgs),
     /// The lecture's exercise: the Sun as a diffuse emitter → radiance, solid angle, irradiance.
     Emitter(EmitterArgs),
+    /// Sunrise, sunset, solar noon and the civil, nautical and astronomical twilights of a
+    /// date (NREL SPA positions; sunrise and sunset by the upper limb on the refracted
+    /// horizon, the centre at −0.8333°).
+    Times(SunTimesArgs),
+}
+
+/// `heliodon sun times`
+#[derive(Debug, Args)]
+pub struct SunTimesArgs {
+    /// Latitude in degrees, north-positive.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lat: f64,
+    /// Longitude in degrees, east-positive.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lon: f64,
+    /// The date, YYYY-MM-DD, on the local clock.
+    #[arg(long)]
+    pub date: String,
+    /// UTC offset of the local clock, e.g. +02:00; default: round(lon / 15°) hours.
+    #[arg(long, allow_hyphen_values = true)]
+    pub utc_offset: Option<String>,
+    /// Observer elevation above sea level in metres.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub elevation: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `heliodon sun path`

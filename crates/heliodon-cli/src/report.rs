@@ -42,3 +42,16 @@ pub fn progress_bar(len: u64, what: &str) -> ProgressBar {
     bar.set_message(what.to_string());
     bar
 }
+
+/// A library error as the CLI's: bad input exits with status 2, anything else with 1.
+pub fn facade(err: heliodon::Error) -> anyhow::Error {
+    match err {
+        heliodon::Error::Input(message) => input_error(message),
+        heliodon::Error::Failed(message) => anyhow::anyhow!(message),
+    }
+}
+
+/// A warning on stderr, one line.
+pub fn warn(message: &str) {
+    eprintln!("heliodon: warning: {message}");
+}

@@ -888,9 +888,11 @@ fn render_a_scene_file_and_report_bad_keys() {
     for name in ["frame.exr", "frame.png", "frame_alpha.png"] {
         assert!(dir.path().join("out").join(name).is_file(), "{name}");
     }
-    // Skips a frame that exists, re-renders with --overwrite.
+    // Reuses a frame that is up to date, re-renders with --force.
     let again = json(&["render", scene.to_str().unwrap(), "--json"]);
-    assert_eq!(again["frames_skipped"], 1);
+    assert_eq!(again["frames_reused"], 1);
+    let forced = json(&["render", scene.to_str().unwrap(), "--json", "--force"]);
+    assert_eq!(forced["frames_reused"], 0);
     let text = std::fs::read_to_string(&scene)
         .unwrap()
         .replace("look_at", "lookat");
@@ -970,4 +972,329 @@ fn envmap_convert_and_sun() {
         "cylinder",
     ]);
     assert_eq!(bad.status.code(), Some(2));
+}
+
+/// A four-frame day of a sphere on a plane, 16 × 12 at 2 spp, writing `out/d.exr`.
+const DAY_SCENE: &str = r#"
+    [camera]
+    position = [0, 1, 3]
+    look_at = [0, 0.3, 0]
+    [film]
+    width = 16
+    height = 12
+    spp = 2
+    output = "out/d.exr"
+    [[shape]]
+    type = "plane"
+    size = [10, 10]
+    [[shape]]
+    type = "sphere"
+    radius = 0.3
+    translate = [0, 0.3, 0]
+    [sky]
+    model = "preetham"
+    [sun]
+    latitude_deg = 55.7858
+    longitude_deg = 12.5233
+    time = "2026-03-20T12:00:00+01:00"
+    [animation]
+    start = "sunrise"
+    end = "sunset"
+    frames = 4
+"#;
+
+fn render_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_heliodon"))
+        .current_dir(dir)
+        .arg("render")
+        .args(args)
+        .env_remove("JOB_COMPLETION_INDEX")
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .output()
+        .unwrap()
+}
+
+fn render_json_in(dir: &Path, args: &[&str]) -> Value {
+    let mut all = args.to_vec();
+    all.push("--json");
+    let out = render_in(dir, &all);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn a_sequence_rerenders_exactly_what_changed() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("day.toml"), DAY_SCENE).unwrap();
+    let first = render_json_in(dir.path(), &["day.toml"]);
+    assert_eq!(first["frames_rendered"].as_array().unwrap().len(), 4);
+    assert!(dir.path().join("out/d_sheet.png").is_file());
+    assert!(dir.path().join("out/d_anim.png").is_file());
+    // Nothing changed: nothing to do.
+    let again = render_json_in(dir.path(), &["day.toml"]);
+    assert_eq!(again["frames_reused"], 4);
+    // More samples for frames 1..2: exactly those are re-rendered (the issue's
+    // `--frames 3..5 --spp 64` that rendered nothing).
+    let more = render_json_in(
+        dir.path(),
+        &["day.toml", "--frame-range", "1..2", "--spp", "4"],
+    );
+    let rendered: Vec<u64> = more["frames_rendered"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["frame"].as_u64().unwrap())
+        .collect();
+    assert_eq!(rendered, [1, 2]);
+    // A preview goes beside the frames and never replaces one.
+    let before = std::fs::read(dir.path().join("out/d_0000.png")).unwrap();
+    render_json_in(dir.path(), &["day.toml", "--preview"]);
+    assert!(dir.path().join("out/d_preview_0000.png").is_file());
+    assert_eq!(
+        std::fs::read(dir.path().join("out/d_0000.png")).unwrap(),
+        before
+    );
+    let after_preview = render_json_in(dir.path(), &["day.toml", "--frame-range", "0"]);
+    assert_eq!(after_preview["frames_reused"], 1);
+    // A change in the scene re-renders every frame.
+    let brighter = DAY_SCENE.replace(
+        "type = \"plane\"",
+        "type = \"plane\"\n    material = { type = \"diffuse\", reflectance = [0.6, 0.6, 0.6] }",
+    );
+    std::fs::write(dir.path().join("day.toml"), brighter).unwrap();
+    let changed = render_json_in(dir.path(), &["day.toml"]);
+    assert_eq!(changed["frames_reused"], 0);
+    // An invalid scene is refused even though every output exists.
+    std::fs::write(
+        dir.path().join("day.toml"),
+        DAY_SCENE.replace("model = \"preetham\"", "model = \"preetam\""),
+    )
+    .unwrap();
+    let bad = render_in(dir.path(), &["day.toml"]);
+    assert_eq!(bad.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        stderr.contains("preetam") && stderr.contains("uniform, none"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_frame_whose_layer_failed_is_not_done() {
+    // Issue 14 item 5: the alpha layer's path is a directory, so writing it fails after
+    // the PNG was written; the next run must render the frame again.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("day.toml"), DAY_SCENE).unwrap();
+    std::fs::create_dir_all(dir.path().join("out/d_0000_alpha.png")).unwrap();
+    let failed = render_in(dir.path(), &["day.toml", "--frame-range", "0"]);
+    assert!(!failed.status.success());
+    assert!(dir.path().join("out/d_0000.png").is_file());
+    std::fs::remove_dir(dir.path().join("out/d_0000_alpha.png")).unwrap();
+    let again = render_json_in(dir.path(), &["day.toml", "--frame-range", "0"]);
+    assert_eq!(again["frames_reused"], 0);
+    assert!(dir.path().join("out/d_0000_alpha.png").is_file());
+}
+
+#[test]
+fn shards_rendered_apart_equal_one_run_byte_for_byte() {
+    let one = tempfile::tempdir().unwrap();
+    let farm = tempfile::tempdir().unwrap();
+    for dir in [one.path(), farm.path()] {
+        std::fs::write(dir.join("day.toml"), DAY_SCENE).unwrap();
+    }
+    render_json_in(one.path(), &["day.toml"]);
+    // Shard 0 from the flag, shard 1 from a Kubernetes Indexed Job's variables.
+    let zero = render_json_in(farm.path(), &["day.toml", "--shard", "0/2"]);
+    assert_eq!(zero["frames_rendered"].as_array().unwrap().len(), 2);
+    assert!(zero["sheet"].is_null(), "a shard does not assemble");
+    let out = Command::new(env!("CARGO_BIN_EXE_heliodon"))
+        .current_dir(farm.path())
+        .args(["render", "day.toml", "--json"])
+        .env("JOB_COMPLETION_INDEX", "1")
+        .env("JOB_COMPLETION_COUNT", "2")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let one_shard: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let frames: Vec<u64> = one_shard["frames_rendered"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["frame"].as_u64().unwrap())
+        .collect();
+    assert_eq!(frames, [2, 3]);
+    let assembled = render_in(farm.path(), &["day.toml", "--assemble"]);
+    assert!(
+        assembled.status.success(),
+        "{}",
+        String::from_utf8_lossy(&assembled.stderr)
+    );
+    let mut names: Vec<String> = std::fs::read_dir(one.path().join("out"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 4 * 4 + 2, "{names:?}");
+    for name in names {
+        let a = std::fs::read(one.path().join("out").join(&name)).unwrap();
+        let b = std::fs::read(farm.path().join("out").join(&name)).unwrap();
+        assert!(a == b, "{name} differs between one run and the shards");
+    }
+}
+
+#[test]
+fn one_exposure_darkens_the_ends_of_the_day() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("day.toml"), DAY_SCENE).unwrap();
+    let report = render_json_in(dir.path(), &["day.toml"]);
+    assert!(report["exposure_ev100"].as_f64().unwrap().is_finite());
+    let mean = |name: &str| {
+        let image = read(&dir.path().join("out").join(name));
+        image.data().iter().map(|&v| f64::from(v)).sum::<f64>() / image.data().len() as f64
+    };
+    // Frames 0 and 3 are about 1.5 h after sunrise and before sunset, 1 and 2 near noon.
+    assert!(mean("d_0000.png") < 0.9 * mean("d_0001.png"));
+    assert!(mean("d_0003.png") < 0.9 * mean("d_0002.png"));
+    // Per-frame exposure evens them out.
+    let even = render_json_in(dir.path(), &["day.toml", "--exposure-mode", "per-frame"]);
+    assert_eq!(even["frames_reused"], 0);
+    assert!(mean("d_0000.png") > 0.9 * mean("d_0001.png"));
+}
+
+#[test]
+fn render_refuses_what_would_hurt() {
+    let dir = tempfile::tempdir().unwrap();
+    // An output equal to an input (issue 14 item 9): the environment map would be replaced.
+    let map = write_test_hdr(dir.path());
+    let before = std::fs::read(&map).unwrap();
+    let clash = format!(
+        "{}\n[environment]\nfile = \"ramp.pfm\"\n",
+        DAY_SCENE
+            .replace("output = \"out/d.exr\"", "output = \"ramp.pfm\"")
+            .split("[sky]")
+            .next()
+            .unwrap()
+    );
+    std::fs::write(dir.path().join("clash.toml"), clash).unwrap();
+    let out = render_in(dir.path(), &["clash.toml"]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("overwrite the input"));
+    assert_eq!(std::fs::read(&map).unwrap(), before);
+    // An animation that starts after it ends (issue 14 item 12).
+    std::fs::write(
+        dir.path().join("back.toml"),
+        DAY_SCENE
+            .replace(
+                "start = \"sunrise\"",
+                "start = \"2026-03-20T18:00:00+01:00\"",
+            )
+            .replace("end = \"sunset\"", "end = \"2026-03-20T08:00:00+01:00\""),
+    )
+    .unwrap();
+    let out = render_in(dir.path(), &["back.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("comes after"));
+    // A keyword typo lists the keywords; a reversed range says so.
+    std::fs::write(
+        dir.path().join("typo.toml"),
+        DAY_SCENE.replace("start = \"sunrise\"", "start = \"sunup\""),
+    )
+    .unwrap();
+    let out = render_in(dir.path(), &["typo.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("sunup") && stderr.contains("civil_dawn"),
+        "{stderr}"
+    );
+    std::fs::write(dir.path().join("day.toml"), DAY_SCENE).unwrap();
+    let out = render_in(dir.path(), &["day.toml", "--frame-range", "3..1"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("reversed"));
+    // film.output outside the scene's folder and the current directory (item 12).
+    let sub = dir.path().join("scenes");
+    std::fs::create_dir(&sub).unwrap();
+    std::fs::write(
+        sub.join("far.toml"),
+        DAY_SCENE.replace("output = \"out/d.exr\"", "output = \"../../far.exr\""),
+    )
+    .unwrap();
+    let out = render_in(&sub, &["far.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("outside the scene's folder"));
+    // Two missing folder levels need --mkdir.
+    std::fs::write(
+        dir.path().join("deep.toml"),
+        DAY_SCENE.replace("output = \"out/d.exr\"", "output = \"a/b/d.exr\""),
+    )
+    .unwrap();
+    let out = render_in(dir.path(), &["deep.toml", "--frame-range", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--mkdir"));
+    let out = render_in(dir.path(), &["deep.toml", "--frame-range", "0", "--mkdir"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn sun_times_agree_with_nrel_spa_and_flag_polar_days() {
+    // pvlib 0.13 sun_rise_set_transit_spa for DTU Lyngby on 2026-03-20 at UTC+1 (ΔT 69 s):
+    // sunrise 06:12:25, transit 12:17:21, sunset 18:23:27.
+    let v = json(&[
+        "sun",
+        "times",
+        "--lat",
+        "55.7858",
+        "--lon",
+        "12.5233",
+        "--date",
+        "2026-03-20",
+        "--utc-offset",
+        "+01:00",
+        "--json",
+    ]);
+    let at = |key: &str| chrono::DateTime::parse_from_rfc3339(v[key].as_str().unwrap()).unwrap();
+    let want = |hms: &str| {
+        chrono::DateTime::parse_from_rfc3339(&format!("2026-03-20T{hms}+01:00")).unwrap()
+    };
+    for (key, hms) in [
+        ("sunrise", "06:12:25"),
+        ("solar_noon", "12:17:21"),
+        ("sunset", "18:23:27"),
+    ] {
+        let off = (at(key) - want(hms)).num_seconds().abs();
+        assert!(off < 60, "{key}: {} against {hms}", v[key]);
+    }
+    assert!(at("civil_dawn") < at("sunrise") && at("civil_dusk") > at("sunset"));
+    assert_eq!(v["polar_day"], false);
+    let north = json(&[
+        "sun",
+        "times",
+        "--lat",
+        "78.22",
+        "--lon",
+        "15.65",
+        "--date",
+        "2026-06-21",
+        "--json",
+    ]);
+    assert_eq!(north["polar_day"], true);
+    assert!(north["sunrise"].is_null() && north["sunset"].is_null());
+    assert!(north["solar_noon"].is_string());
 }

@@ -13,6 +13,7 @@ mod sky_model;
 mod sky_render;
 mod sun;
 mod sun_path;
+mod sun_times;
 mod time;
 mod tonemapping;
 
@@ -26,6 +27,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sun(args) => match args.command {
             Some(SunCommand::Path(path)) => sun_path::run(&path),
             Some(SunCommand::Emitter(emitter)) => sun::emitter(&emitter),
+            Some(SunCommand::Times(times)) => sun_times::run(&times),
             None => sun::position(&args.position),
         },
         Command::Sky(SkyCommand::Eval(args)) => sky_eval::run(&args),

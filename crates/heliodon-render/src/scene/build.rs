@@ -34,6 +34,9 @@ use crate::{SceneGeometry, Shape};
 /// nothing visible and keeps baking per frame cheap.
 const SKY_MAP_WIDTH: u32 = 512;
 
+/// Every value `[sky] model` accepts.
+pub const KNOWN_SKY_MODELS: &str = "preetham, hosek, atmosphere, uniform, none";
+
 /// A scene could not be built; every message names the key and the problem.
 #[derive(Debug, thiserror::Error)]
 pub enum BuildError {
@@ -46,7 +49,7 @@ pub enum BuildError {
         problem: String,
     },
     /// A mesh file could not be read.
-    #[error("{key}: {path}: {source}")]
+    #[error("{key}: {}", with_path(path, source))]
     Mesh {
         /// The TOML key.
         key: String,
@@ -63,6 +66,17 @@ pub enum BuildError {
         /// Why.
         source: heliodon_envmap::error::EnvmapError,
     },
+}
+
+/// `source`'s message, preceded by `path` unless it names the file already.
+fn with_path(path: &Path, source: &crate::mesh_io::MeshIoError) -> String {
+    let message = source.to_string();
+    let shown = path.display().to_string();
+    if message.contains(&shown) {
+        message
+    } else {
+        format!("{shown}: {message}")
+    }
 }
 
 fn invalid(key: impl Into<String>, problem: impl Into<String>) -> BuildError {
@@ -233,10 +247,10 @@ pub fn build_static(desc: &SceneDescription, base: &Path) -> Result<StaticScene,
 }
 
 /// Compass (world) direction → scene direction: the scene's −z axis points at compass
-/// azimuth `north_deg` (clockwise from North), so a compass azimuth φ appears at φ − north_deg.
-fn to_scene(d: DVec3, north_deg: f64) -> DVec3 {
+/// azimuth `orientation_deg` (clockwise from North), so a compass azimuth φ appears at φ − orientation_deg.
+fn to_scene(d: DVec3, orientation_deg: f64) -> DVec3 {
     let (zenith, azimuth) = heliodon_sky::model::angles_from_direction(d);
-    direction_from_angles(zenith, azimuth - north_deg.to_radians())
+    direction_from_angles(zenith, azimuth - orientation_deg.to_radians())
 }
 
 fn vec3a(d: DVec3) -> Vec3A {
@@ -302,9 +316,12 @@ pub fn build_lights(
     base: &Path,
     time: Option<DateTime<FixedOffset>>,
 ) -> Result<FrameLights, BuildError> {
-    let north = desc.scene.north_deg;
-    if !north.is_finite() {
-        return Err(invalid("scene.north_deg", "must be finite"));
+    let north = desc.scene.orientation_deg();
+    if !(north.is_finite() && north.abs() <= 720.0) {
+        return Err(invalid(
+            "scene.orientation_deg",
+            format!("{north}° is outside [-720°, 720°]"),
+        ));
     }
     let sun_dir = sun_direction(desc, time)?.map(|d| to_scene(d, north));
     let irradiance_override = desc.sun.as_ref().and_then(|s| s.irradiance);
@@ -394,9 +411,12 @@ pub fn build_lights(
             )
         }
         name => {
-            let kind: SkyModelKind = name
-                .parse()
-                .map_err(|e: heliodon_sky::SkyError| invalid("sky.model", e.to_string()))?;
+            let kind: SkyModelKind = name.parse().map_err(|_| {
+                invalid(
+                    "sky.model",
+                    format!("unknown sky model '{name}' (known: {KNOWN_SKY_MODELS})"),
+                )
+            })?;
             // An analytic sky needs a sun position even when the sun light is disabled.
             let direction = match sun_dir {
                 Some(d) => d,

@@ -42,10 +42,39 @@ pub struct SceneDescription {
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SceneSettings {
-    /// Angle of the scene's −z axis with North, degrees, positive towards East: turns the scene
-    /// against the compass (the lecture's orientation is `north_deg` measured from South).
+    /// The scene's orientation (the lecture's "angle with South", `--orientation` of
+    /// `heliodon sun` and `heliodon sky render`): the angle of the scene's −z axis with
+    /// North, equivalently of its +z axis with South, degrees, positive towards East; a
+    /// compass azimuth φ appears in the scene at φ − orientation. Default 0.
     #[serde(default)]
-    pub north_deg: f64,
+    pub orientation_deg: Option<f64>,
+    /// Deprecated spelling of `orientation_deg` (the same angle); still read, with a warning.
+    #[serde(default)]
+    pub north_deg: Option<f64>,
+}
+
+impl SceneSettings {
+    /// The orientation in degrees, from `orientation_deg` or its deprecated spelling.
+    pub fn orientation_deg(&self) -> f64 {
+        self.orientation_deg.or(self.north_deg).unwrap_or(0.0)
+    }
+}
+
+impl SceneDescription {
+    /// Warnings about deprecated spellings in this file, one line each.
+    pub fn deprecations(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        match (self.scene.orientation_deg, self.scene.north_deg) {
+            (Some(_), Some(_)) => out.push(
+                "scene.north_deg is the deprecated spelling of scene.orientation_deg; give only orientation_deg".into(),
+            ),
+            (None, Some(_)) => out.push(
+                "scene.north_deg is deprecated: call it scene.orientation_deg (the same angle)".into(),
+            ),
+            _ => {}
+        }
+        out
+    }
 }
 
 /// `[camera]`
@@ -114,6 +143,28 @@ pub struct ToneMapDescription {
     /// Operator parameters, `key = value`.
     #[serde(default)]
     pub params: toml::Table,
+    /// How a sequence is exposed: `"sequence"` (default) one camera exposure for every
+    /// frame, metered once on the frame with the highest sun (or set by `ev100`), so that
+    /// morning and evening come out darker than noon; `"per-frame"` each frame metered on
+    /// itself, as a camera on automatic would.
+    #[serde(default)]
+    pub exposure_mode: ExposureMode,
+    /// The sequence's camera exposure, EV at ISO 100, instead of metering: the average
+    /// luminance `12.5 · 2^ev100 / 100` cd/m² becomes mid grey (a reflected-light meter,
+    /// ISO 2720, K = 12.5).
+    #[serde(default)]
+    pub ev100: Option<f64>,
+}
+
+/// How the frames of a sequence are exposed (`[tonemap] exposure_mode`, `--exposure-mode`).
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, Hash)]
+#[serde(rename_all = "kebab-case")]
+pub enum ExposureMode {
+    /// One camera exposure for the whole sequence.
+    #[default]
+    Sequence,
+    /// Each frame metered on itself.
+    PerFrame,
 }
 
 fn default_operator() -> String {
@@ -142,6 +193,8 @@ impl Default for ToneMapDescription {
             operator: default_operator(),
             exposure: 0.0,
             params: toml::Table::new(),
+            exposure_mode: ExposureMode::default(),
+            ev100: None,
         }
     }
 }
@@ -253,7 +306,8 @@ pub enum ShapeKind {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SkyDescription {
-    /// `"preetham"`, `"hosek"`, `"uniform"` or `"none"` (any name `heliodon sky` accepts).
+    /// `"preetham"`, `"hosek"`, `"atmosphere"` (the models of `heliodon sky`), `"uniform"`
+    /// (a constant `radiance`) or `"none"` (no sky light).
     #[serde(default = "default_sky_model")]
     pub model: String,
     /// Turbidity (analytic models).
@@ -363,16 +417,20 @@ fn default_scale() -> f32 {
     1.0
 }
 
-/// `[animation]`: frames spread from `start` to `end` (RFC 3339 times); the sun follows.
+/// `[animation]`: frames spread from `start` to `end`; the sun follows.
+///
+/// `start` and `end` are RFC 3339 times, or named moments of `[sun].time`'s date at the
+/// `[sun]` place: `sunrise`, `sunset` (the upper limb on the refracted horizon), `solar_noon`
+/// (or `noon`), `civil_dawn` (or `dawn`), `civil_dusk` (or `dusk`), `nautical_dawn`,
+/// `nautical_dusk`, `astronomical_dawn`, `astronomical_dusk`. On a day without the event
+/// (midnight sun, polar night) a rising event is 00:00 and a setting one 24:00, with a
+/// warning. The frames sit at the centres of `frames` equal intervals of the span.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct AnimationDescription {
-    /// First time, or `"sunrise"` / `"dawn"` (start of civil twilight, sun at −6°) of
-    /// `[sun].time`'s date.
+    /// First moment.
     pub start: String,
-    /// Last time, or `"sunset"` / `"dusk"` (end of civil twilight). Between sunrise and sunset
-    /// the frames sit at the centres of equal intervals; a span from dawn or to dusk, or
-    /// between two explicit times, includes both ends.
+    /// Last moment.
     pub end: String,
     /// Number of frames.
     pub frames: u32,
@@ -426,7 +484,24 @@ mod tests {
             }
         );
         assert_eq!(s.sky.model, "preetham");
+        assert_eq!(s.tonemap.exposure_mode, ExposureMode::Sequence);
+        assert!(s.deprecations().is_empty());
         assert!(s.sun.unwrap().enabled);
+    }
+
+    #[test]
+    fn the_old_spelling_of_the_orientation_still_reads_with_a_warning() {
+        let old = parse(&format!("[scene]\nnorth_deg = 30\n{MINIMAL}")).unwrap();
+        assert_eq!(old.scene.orientation_deg(), 30.0);
+        assert!(old.deprecations()[0].contains("orientation_deg"));
+        let new = parse(&format!("[scene]\norientation_deg = 30\n{MINIMAL}")).unwrap();
+        assert_eq!(new.scene.orientation_deg(), 30.0);
+        assert!(new.deprecations().is_empty());
+        let mode = parse(&format!(
+            "{MINIMAL}\n[tonemap]\nexposure_mode = \"per-frame\""
+        ))
+        .unwrap();
+        assert_eq!(mode.tonemap.exposure_mode, ExposureMode::PerFrame);
     }
 
     #[test]

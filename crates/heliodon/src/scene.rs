@@ -1,0 +1,459 @@
+//! A scene file, loaded and checked, and its frames rendered one at a time.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use chrono::{DateTime, FixedOffset};
+use heliodon_image::RgbImage;
+use heliodon_render::integrator::{
+    render, EnvironmentEstimator, HoldoutMode, RenderScene, RenderSettings,
+};
+use heliodon_render::scene::build::{build_lights, build_static};
+use heliodon_render::scene::description::{parse, ExposureMode, SceneDescription};
+
+use crate::display::ToneMap;
+use crate::error::{failed, input, Result};
+use crate::moment::{DaySpan, Moment};
+use crate::place::{parse_time, Place};
+use crate::spec::{MAX_DEPTH, SPP};
+
+/// Largest scene file read, bytes: a scene is a page of TOML.
+const MAX_SCENE_BYTES: u64 = 4 << 20;
+
+/// One frame of a scene: its number, the time it shows and its label.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameInfo {
+    /// 0-based frame number.
+    pub index: usize,
+    /// The civil time the frame shows; `None`: the scene's own `[sun]` (no animation).
+    pub time: Option<DateTime<FixedOffset>>,
+}
+
+impl FrameInfo {
+    /// `2026-03-20 06:44 +01:00`, or `frame 3` without a time: the contact sheet's label.
+    pub fn label(&self) -> String {
+        match self.time {
+            Some(t) => t.format("%Y-%m-%d %H:%M %:z").to_string(),
+            None => format!("frame {}", self.index),
+        }
+    }
+}
+
+/// How a frame is sampled: everything of a render that is not in the scene file.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// Samples per pixel instead of `[film] spp`.
+    pub spp: Option<u32>,
+    /// Random seed instead of `[film] seed`.
+    pub seed: Option<u64>,
+    /// Multiple importance sampling (off: light sampling only, to compare).
+    pub mis: bool,
+    /// Holdout shading.
+    pub holdout: HoldoutMode,
+    /// The lecture's environment estimator with this many directions instead of importance
+    /// sampling.
+    pub lecture_estimator: Option<u32>,
+    /// Hanika's shadow-terminator fix.
+    pub terminator_fix: bool,
+    /// A quick look: half the width and height, at most 4 samples per pixel.
+    pub preview: bool,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            spp: None,
+            seed: None,
+            mis: true,
+            holdout: HoldoutMode::Differential,
+            lecture_estimator: None,
+            terminator_fix: true,
+            preview: false,
+        }
+    }
+}
+
+/// A rendered frame: the layers and what made them.
+pub struct Frame {
+    /// Which frame.
+    pub info: FrameInfo,
+    /// RGB radiance, W·m⁻²·sr⁻¹ (linear Rec. 709).
+    pub radiance: RgbImage,
+    /// Coverage of the synthetic (non-holdout) objects in [0, 1], grey.
+    pub alpha: RgbImage,
+    /// The shadow matte over holdouts (`L_with / L_without`), when the scene has holdouts.
+    pub shadow: Option<RgbImage>,
+    /// Direction towards the sun in the scene frame, if there is a sun.
+    pub sun_direction: Option<[f32; 3]>,
+    /// Samples discarded because they were not finite.
+    pub discarded_samples: u64,
+}
+
+/// A loaded scene: parsed, every key checked, meshes read, frames resolved.
+pub struct Scene {
+    desc: SceneDescription,
+    path: Option<PathBuf>,
+    base: PathBuf,
+    render_scene: Mutex<RenderScene>,
+    has_holdout: bool,
+    frames: Vec<FrameInfo>,
+    tonemap: ToneMap,
+    output: PathBuf,
+    inputs: Vec<PathBuf>,
+    warnings: Vec<String>,
+}
+
+impl Scene {
+    /// Reads and checks the scene file at `path` (paths inside are relative to it).
+    pub fn load(path: impl AsRef<Path>) -> Result<Scene> {
+        let path = path.as_ref();
+        let in_file = |e: &dyn std::fmt::Display| input(format!("{}: {e}", path.display()));
+        let meta = std::fs::metadata(path).map_err(|e| in_file(&e))?;
+        if !meta.is_file() {
+            return Err(in_file(&"not a regular file"));
+        }
+        let mut text = String::new();
+        std::fs::File::open(path)
+            .map_err(|e| in_file(&e))?
+            .take(MAX_SCENE_BYTES + 1)
+            .read_to_string(&mut text)
+            .map_err(|e| in_file(&e))?;
+        if text.len() as u64 > MAX_SCENE_BYTES {
+            return Err(in_file(&format!(
+                "larger than {} MiB, not a scene file",
+                MAX_SCENE_BYTES >> 20
+            )));
+        }
+        let base = path.parent().unwrap_or(Path::new("")).to_path_buf();
+        let mut scene = Scene::from_toml_str(&text, &base).map_err(|e| in_file(&e))?;
+        scene.path = Some(path.to_path_buf());
+        scene.inputs.push(path.to_path_buf());
+        Ok(scene)
+    }
+
+    /// Parses and checks scene TOML; `base` is the folder its paths are relative to.
+    pub fn from_toml_str(text: &str, base: impl AsRef<Path>) -> Result<Scene> {
+        let base = base.as_ref().to_path_buf();
+        let desc = parse(text).map_err(|e| input(one_line(&e.to_string())))?;
+        let mut warnings = desc.deprecations();
+        let params = desc.tonemap.param_strings();
+        let params: Vec<(&str, &str)> = params
+            .iter()
+            .map(|(k, v)| (k.as_str(), v.as_str()))
+            .collect();
+        let tonemap = ToneMap::new(&desc.tonemap.operator, &params, desc.tonemap.exposure)?;
+        let (frames, span_warnings) = frames(&desc)?;
+        warnings.extend(span_warnings);
+        if frames.len() > 1
+            && desc.tonemap.exposure_mode == ExposureMode::Sequence
+            && !tonemap.holds_exposure()
+        {
+            // The same message map_at gives, before any rendering.
+            let probe = crate::display::Meter::from_ev100(0.0)?;
+            tonemap.at_meter(&probe, &RgbImage::new(1, 1))?;
+        }
+        if let Some(ev) = desc.tonemap.ev100 {
+            crate::spec::EV100.check(ev)?;
+        }
+        let output = base.join(&desc.film.output);
+        let ext = extension(&output);
+        if !["exr", "hdr", "pfm", "png"].contains(&ext.as_str()) {
+            return Err(input(format!(
+                "film.output: '{}' must end in .exr, .hdr, .pfm or .png",
+                desc.film.output
+            )));
+        }
+        SPP.check_count(u64::from(desc.film.spp))?;
+        MAX_DEPTH.check_count(u64::from(desc.film.max_depth))?;
+        let stat = build_static(&desc, &base).map_err(input)?;
+        // The lights of the first frame: checks the sky, sun and environment keys now.
+        let lights = build_lights(&desc, &base, frames[0].time).map_err(input)?;
+        let has_holdout = stat.holdout.iter().any(|&h| h);
+        let mut inputs: Vec<PathBuf> = desc
+            .shapes
+            .iter()
+            .filter_map(|s| s.file.as_ref().map(|f| base.join(f)))
+            .collect();
+        if let Some(env) = &desc.environment {
+            inputs.push(base.join(&env.file));
+            if matches!(
+                extension(&base.join(&env.file)).as_str(),
+                "png" | "jpg" | "jpeg"
+            ) {
+                warnings.push(format!(
+                    "environment.file '{}' is an 8-bit display image, not radiance: the lighting is only as bright as its encoding",
+                    env.file
+                ));
+            }
+        }
+        Ok(Scene {
+            render_scene: Mutex::new(RenderScene {
+                geometry: stat.geometry,
+                materials: stat.materials,
+                holdout: stat.holdout,
+                camera: stat.camera,
+                environment: lights.environment,
+                background: lights.background,
+                sun: lights.sun,
+            }),
+            desc,
+            path: None,
+            base,
+            has_holdout,
+            frames,
+            tonemap,
+            output,
+            inputs,
+            warnings,
+        })
+    }
+
+    /// The frames: one, or the animation's.
+    pub fn frames(&self) -> &[FrameInfo] {
+        &self.frames
+    }
+
+    /// Warnings found while loading (deprecated keys, a span without sunrise), one line each.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// The parsed scene file.
+    pub fn description(&self) -> &SceneDescription {
+        &self.desc
+    }
+
+    /// The scene file, when loaded from one.
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_deref()
+    }
+
+    /// `[film] output`, relative to the current directory.
+    pub fn output(&self) -> &Path {
+        &self.output
+    }
+
+    /// The scene's tone mapping.
+    pub fn tonemap(&self) -> &ToneMap {
+        &self.tonemap
+    }
+
+    /// Whether the scene has holdouts (and so a shadow layer).
+    pub fn has_holdout(&self) -> bool {
+        self.has_holdout
+    }
+
+    /// The files the scene reads: the scene file, meshes, the environment map.
+    pub fn inputs(&self) -> &[PathBuf] {
+        &self.inputs
+    }
+
+    /// The sampling settings `options` give this scene's film.
+    pub fn settings(&self, options: &RenderOptions) -> Result<RenderSettings> {
+        let f = &self.desc.film;
+        let spp = match options.spp {
+            Some(n) => SPP.check_count(u64::from(n))? as u32,
+            None => f.spp,
+        };
+        let environment_estimator = match options.lecture_estimator {
+            Some(n) if (1..=4096).contains(&n) => EnvironmentEstimator::Lecture { directions: n },
+            Some(n) => {
+                return Err(input(format!(
+                    "--lecture-estimator {n} is outside [1, 4096]"
+                )))
+            }
+            None => EnvironmentEstimator::ImportanceSampled,
+        };
+        let mut s = RenderSettings {
+            width: f.width,
+            height: f.height,
+            spp,
+            max_depth: f.max_depth,
+            seed: options.seed.unwrap_or(f.seed),
+            mis: options.mis,
+            holdout: options.holdout,
+            environment_estimator,
+            terminator_fix: options.terminator_fix,
+            rr_depth: RenderSettings::default().rr_depth,
+        };
+        if options.preview {
+            s.width = (s.width / 2).max(1);
+            s.height = (s.height / 2).max(1);
+            s.spp = s.spp.min(4);
+        }
+        Ok(s)
+    }
+
+    /// Renders frame `index` with `options`.
+    pub fn render_frame(&self, index: usize, options: &RenderOptions) -> Result<Frame> {
+        let settings = self.settings(options)?;
+        self.render_with(index, &settings, &|_| {})
+    }
+
+    /// Renders frame `index` with explicit sampling `settings`; `progress` is called with
+    /// each finished row (from worker threads).
+    pub fn render_with(
+        &self,
+        index: usize,
+        settings: &RenderSettings,
+        progress: &(dyn Fn(u32) + Sync),
+    ) -> Result<Frame> {
+        let info = self
+            .frames
+            .get(index)
+            .ok_or_else(|| {
+                input(format!(
+                    "frame {index}: the scene has frames 0..{}",
+                    self.frames.len() - 1
+                ))
+            })?
+            .clone();
+        let lights = build_lights(&self.desc, &self.base, info.time).map_err(input)?;
+        let mut scene = self
+            .render_scene
+            .lock()
+            .map_err(|_| crate::error::Error::Failed("a previous render panicked".into()))?;
+        scene.environment = lights.environment;
+        scene.background = lights.background;
+        scene.sun = lights.sun;
+        let out = render(&scene, settings, progress);
+        drop(scene);
+        let mut alpha = RgbImage::new(out.image.width(), out.image.height());
+        for (px, a) in alpha.data_mut().chunks_exact_mut(3).zip(&out.alpha) {
+            px.fill(*a);
+        }
+        Ok(Frame {
+            info,
+            radiance: out.image,
+            alpha,
+            shadow: self.has_holdout.then_some(out.shadow),
+            sun_direction: lights.sun_direction.map(|d| [d.x, d.y, d.z]),
+            discarded_samples: out.discarded_samples,
+        })
+    }
+
+    /// The true elevation of the sun's centre in frame `index`, degrees, when the scene
+    /// places the sun by place and time; else by its angles; `None` without a sun.
+    pub fn sun_elevation_deg(&self, index: usize) -> Option<f64> {
+        let sun = self.desc.sun.as_ref()?;
+        if let Some(z) = sun.zenith_deg {
+            return Some(90.0 - z);
+        }
+        let place = place(&self.desc).ok()??;
+        let time = match self.frames.get(index)?.time {
+            Some(t) => t,
+            None => parse_time("sun.time", sun.time.as_deref()?).ok()?,
+        };
+        Some(90.0 - place.sun(time).ok()?.zenith.to_degrees())
+    }
+}
+
+/// The lowercase extension of `path`.
+pub(crate) fn extension(path: &Path) -> String {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default()
+}
+
+/// toml's multi-line error as one line (its first), with the caret line dropped.
+fn one_line(message: &str) -> String {
+    let mut lines = message.lines().filter(|l| !l.trim().is_empty());
+    let first = lines.next().unwrap_or("invalid TOML").trim().to_string();
+    let last = message
+        .lines()
+        .rev()
+        .find(|l| !l.trim().is_empty() && !l.trim_start().starts_with('|') && !l.contains('^'))
+        .map(str::trim)
+        .unwrap_or("");
+    if last.is_empty() || last == first {
+        first
+    } else {
+        let cut: String = last.chars().take(200).collect();
+        format!("{first}: {cut}")
+    }
+}
+
+/// The `[sun]` place, when it is given by latitude and longitude.
+fn place(desc: &SceneDescription) -> Result<Option<Place>> {
+    let Some(sun) = &desc.sun else {
+        return Ok(None);
+    };
+    let (Some(lat), Some(lon)) = (sun.latitude_deg, sun.longitude_deg) else {
+        return Ok(None);
+    };
+    let mut place = Place::new(lat, lon)?;
+    if let Some(time) = &sun.time {
+        place = place.with_utc_offset(*parse_time("sun.time", time)?.offset());
+    }
+    Ok(Some(place))
+}
+
+/// The frames of the scene and the warnings of its span.
+fn frames(desc: &SceneDescription) -> Result<(Vec<FrameInfo>, Vec<String>)> {
+    let Some(anim) = &desc.animation else {
+        return Ok((
+            vec![FrameInfo {
+                index: 0,
+                time: None,
+            }],
+            Vec::new(),
+        ));
+    };
+    let moment = |key: &str, text: &str| -> Result<Moment> {
+        text.parse::<Moment>()
+            .map_err(|e| input(format!("{key}: {e}")))
+    };
+    let start = moment("animation.start", &anim.start)?;
+    let end = moment("animation.end", &anim.end)?;
+    let place = place(desc)?;
+    let date = match desc.sun.as_ref().and_then(|s| s.time.as_ref()) {
+        Some(t) => Some(parse_time("sun.time", t)?.date_naive()),
+        None => None,
+    };
+    let span = DaySpan::new(place.as_ref(), date, &start, &end, anim.frames).map_err(|e| {
+        input(format!(
+            "animation: {}",
+            e.to_string().trim_start_matches("animation: ")
+        ))
+    })?;
+    let frames = span
+        .times()
+        .into_iter()
+        .enumerate()
+        .map(|(index, t)| FrameInfo {
+            index,
+            time: Some(t),
+        })
+        .collect();
+    Ok((frames, span.warnings))
+}
+
+/// `path` made absolute and free of links where it exists (its folder, when only that does).
+pub(crate) fn canonical(path: &Path) -> PathBuf {
+    if let Ok(p) = path.canonicalize() {
+        return p;
+    }
+    match (path.parent(), path.file_name()) {
+        (Some(parent), Some(name)) => canonical(if parent.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            parent
+        })
+        .join(name),
+        _ => path.to_path_buf(),
+    }
+}
+
+/// Reads `path` whole, at most `limit` bytes, for fingerprints.
+pub(crate) fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
+        .map_err(|e| failed(path, e))?;
+    if bytes.len() as u64 > limit {
+        return Err(failed(path, format!("larger than {limit} bytes")));
+    }
+    Ok(bytes)
+}

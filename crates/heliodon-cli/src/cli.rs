@@ -736,4 +736,9 @@ pub struct SkyRenderArgs {
     /// Exposure adjustment in EV (stops) before tone mapping.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub exposure: f32,
+    /// Exposure of a day's frames: one camera exposure (metered on the frame with the
+    /// highest sun) or each frame metered on itself. The lecture's scale-gamma and
+    /// exponential mappings are a fixed exposure either way.
+    #[arg(long, value_enum, default_value_t = ExposureModeArg::Sequence)]
+    pub exposure_mode: ExposureModeArg,
 }

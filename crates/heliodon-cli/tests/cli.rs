@@ -1298,3 +1298,51 @@ fn sun_times_agree_with_nrel_spa_and_flag_polar_days() {
     assert!(north["sunrise"].is_null() && north["sunset"].is_null());
     assert!(north["solar_noon"].is_string());
 }
+
+#[test]
+fn sky_render_frames_share_one_exposure() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |mode: &str| {
+        let out_path = dir.path().join(mode).join("sky.png");
+        std::fs::create_dir_all(out_path.parent().unwrap()).unwrap();
+        let out = heliodon(&[
+            "sky",
+            "render",
+            "--lat",
+            "55.7858",
+            "--lon",
+            "12.5233",
+            "--date",
+            "2026-03-20",
+            "--frames",
+            "6",
+            "--projection",
+            "fisheye",
+            "--width",
+            "32",
+            "--tonemap",
+            "reinhard2002",
+            "--exposure-mode",
+            mode,
+            "-o",
+            out_path.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let mean = |name: &str| {
+            let image = read(&dir.path().join(mode).join(name));
+            image.data().iter().map(|&v| f64::from(v)).sum::<f64>() / image.data().len() as f64
+        };
+        (mean("sky_000.png"), mean("sky_002.png"))
+    };
+    // Under one exposure the sky an hour after sunrise (sun at ~8°) is darker than near
+    // noon (~32°); metered per frame, Reinhard's key brings them together.
+    let (morning, noon) = run("sequence");
+    eprintln!("one exposure: {morning} against {noon}");
+    let (morning_auto, noon_auto) = run("per-frame");
+    eprintln!("per frame: {morning_auto} against {noon_auto}");
+    assert!(morning / noon < 0.95 * (morning_auto / noon_auto));
+}

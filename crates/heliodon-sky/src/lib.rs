@@ -11,7 +11,6 @@
 #![deny(missing_docs)]
 
 pub mod atmosphere;
-pub mod day_sequence;
 pub mod error;
 pub mod hosek_wilkie;
 pub mod model;

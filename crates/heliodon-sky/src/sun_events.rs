@@ -128,6 +128,114 @@ impl SunEvents {
     }
 }
 
+/// When the sun's centre crosses one elevation on one day ([`crossings`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Crossings {
+    /// Rising through it, `None` where it does not happen.
+    pub rise: Option<DateTime<FixedOffset>>,
+    /// Sinking through it, `None` where it does not happen.
+    pub set: Option<DateTime<FixedOffset>>,
+    /// The centre stays above it all that solar day.
+    pub always_above: bool,
+}
+
+/// When the sun's centre rises above and sinks below `threshold_deg` (true elevation) on
+/// `date`, by the rule of [`sun_events`].
+pub fn crossings(
+    observer: &Observer,
+    date: NaiveDate,
+    offset: FixedOffset,
+    algorithm: Algorithm,
+    delta_t_s: f64,
+    threshold_deg: f64,
+) -> Result<Crossings, SunError> {
+    if !(threshold_deg.is_finite() && threshold_deg.abs() <= 90.0) {
+        return Err(SunError::ElevationThreshold {
+            value_deg: threshold_deg,
+        });
+    }
+    let day = Day::scan(observer, date, offset, algorithm, delta_t_s)?;
+    let elevation = day.elevation();
+    let rise = crossing(&day.before, threshold_deg, true, &elevation)?;
+    let set = crossing(&day.after, threshold_deg, false, &elevation)?;
+    Ok(Crossings {
+        rise,
+        set,
+        always_above: day.samples.iter().all(|&(_, e)| e > threshold_deg),
+    })
+}
+
+/// The true elevation sampled through one solar day.
+struct Day<'a> {
+    observer: &'a Observer,
+    algorithm: Algorithm,
+    delta_t_s: f64,
+    midnight: DateTime<FixedOffset>,
+    noon: DateTime<FixedOffset>,
+    samples: Vec<(DateTime<FixedOffset>, f64)>,
+    before: Vec<(DateTime<FixedOffset>, f64)>,
+    after: Vec<(DateTime<FixedOffset>, f64)>,
+}
+
+impl<'a> Day<'a> {
+    fn scan(
+        observer: &'a Observer,
+        date: NaiveDate,
+        offset: FixedOffset,
+        algorithm: Algorithm,
+        delta_t_s: f64,
+    ) -> Result<Day<'a>, SunError> {
+        let midnight = offset
+            .from_local_datetime(&date.and_time(NaiveTime::MIN))
+            .single()
+            .expect("a fixed offset maps every local time to one instant");
+        let mut day = Day {
+            observer,
+            algorithm,
+            delta_t_s,
+            midnight,
+            noon: midnight,
+            samples: Vec::new(),
+            before: Vec::new(),
+            after: Vec::new(),
+        };
+        let noon = {
+            let civil_day = day.sample_from(midnight)?;
+            let elevation = day.elevation();
+            highest(&civil_day, &elevation)?
+        };
+        day.noon = noon;
+        // The solar day around this noon: a rise in the 12 h before it, a set in the 12 h
+        // after (so a set just past midnight belongs to the day before, as in SPA's A.2).
+        day.samples = day.sample_from(day.noon - Duration::hours(12))?;
+        let half = day.samples.len() / 2;
+        day.before = day.samples[..=half].to_vec();
+        day.after = day.samples[half..].to_vec();
+        Ok(day)
+    }
+
+    fn elevation(&self) -> impl Fn(DateTime<FixedOffset>) -> Result<f64, SunError> + '_ {
+        move |t| {
+            Ok(position(self.algorithm, self.observer, t, self.delta_t_s)?
+                .true_elevation()
+                .to_degrees())
+        }
+    }
+
+    fn sample_from(
+        &self,
+        from: DateTime<FixedOffset>,
+    ) -> Result<Vec<(DateTime<FixedOffset>, f64)>, SunError> {
+        let elevation = self.elevation();
+        (0..=24 * 60 / SCAN_STEP_MIN)
+            .map(|i| {
+                let t = from + Duration::minutes(i * SCAN_STEP_MIN);
+                elevation(t).map(|e| (t, e))
+            })
+            .collect()
+    }
+}
+
 /// Scan step; no two crossings of one threshold lie this close on any day.
 const SCAN_STEP_MIN: i64 = 10;
 
@@ -139,45 +247,21 @@ pub fn sun_events(
     algorithm: Algorithm,
     delta_t_s: f64,
 ) -> Result<SunEvents, SunError> {
-    let midnight = offset
-        .from_local_datetime(&date.and_time(NaiveTime::MIN))
-        .single()
-        .expect("a fixed offset maps every local time to one instant");
-    let elevation = |t: DateTime<FixedOffset>| -> Result<f64, SunError> {
-        Ok(position(algorithm, observer, t, delta_t_s)?
-            .true_elevation()
-            .to_degrees())
-    };
-    let scan =
-        |from: DateTime<FixedOffset>| -> Result<Vec<(DateTime<FixedOffset>, f64)>, SunError> {
-            (0..=24 * 60 / SCAN_STEP_MIN)
-                .map(|i| {
-                    let t = from + Duration::minutes(i * SCAN_STEP_MIN);
-                    elevation(t).map(|e| (t, e))
-                })
-                .collect()
-        };
-    let noon = highest(&scan(midnight)?, &elevation)?;
-    // The solar day around this noon: a rise in the 12 h before it, a set in the 12 h after
-    // (so a set just past midnight belongs to the day before, as in SPA's A.2).
-    let samples = scan(noon - Duration::hours(12))?;
-    let (before, after) = samples.split_at(samples.len() / 2 + 1);
-    let after = [&before[before.len() - 1..], after].concat();
+    let day = Day::scan(observer, date, offset, algorithm, delta_t_s)?;
+    let elevation = day.elevation();
     let mut times = [None; 9];
     for (slot, event) in times.iter_mut().zip(SunEvent::ALL) {
         *slot = match event.crossing() {
-            Some((threshold, true)) => crossing(before, threshold, true, &elevation)?,
-            Some((threshold, false)) => crossing(&after, threshold, false, &elevation)?,
-            None => Some(noon),
+            Some((threshold, true)) => crossing(&day.before, threshold, true, &elevation)?,
+            Some((threshold, false)) => crossing(&day.after, threshold, false, &elevation)?,
+            None => Some(day.noon),
         };
     }
-    let above = samples.iter().all(|&(_, e)| e > SUNRISE_ELEVATION_DEG);
-    let below = samples.iter().all(|&(_, e)| e <= SUNRISE_ELEVATION_DEG);
     Ok(SunEvents {
-        midnight,
+        midnight: day.midnight,
         times,
-        polar_day: above,
-        polar_night: below,
+        polar_day: day.samples.iter().all(|&(_, e)| e > SUNRISE_ELEVATION_DEG),
+        polar_night: day.samples.iter().all(|&(_, e)| e <= SUNRISE_ELEVATION_DEG),
     })
 }
 

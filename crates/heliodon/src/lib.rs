@@ -65,6 +65,7 @@ pub mod moment;
 pub mod place;
 pub mod scene;
 pub mod sequence;
+pub mod sky;
 pub mod spec;
 
 pub use display::{Meter, ToneMap};

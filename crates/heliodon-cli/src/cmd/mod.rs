@@ -2,7 +2,6 @@
 
 mod angles;
 mod color;
-mod day;
 mod envmap;
 mod images;
 mod merge;

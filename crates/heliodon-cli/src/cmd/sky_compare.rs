@@ -6,23 +6,22 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use glam::DVec3;
 use heliodon_color::rgb::luminance;
-use heliodon_envmap::disk::add_disk;
 use heliodon_envmap::projection::ProjectionKind;
 use heliodon_image::codec::{read, write, write_png, WriteOptions};
 use heliodon_image::contact_sheet::{contact_sheet, SheetOptions};
 use heliodon_image::tonemap::{Exponential, ToneMapper};
 use heliodon_image::{Limits, RgbImage};
-use heliodon_sky::model::{absolute_xyz_of, direction_from_angles, xyz_to_rgb_radiance};
-use heliodon_sky::solar_disk::mean_angular_radius_rad;
+use heliodon_sky::model::direction_from_angles;
 use heliodon_sky::SkyModel;
 use serde_json::json;
 
 use super::angles::azimuth_rad;
-use super::day::{day_frames, span};
 use super::sky_model;
 use super::sun::algorithm;
 use crate::cli::{ProjectionArg, SkyCompareArgs};
-use crate::report::{input_error, print_json, progress_bar};
+use crate::report::{facade, input_error, print_json, progress_bar, warn};
+use heliodon::place::parse_date;
+use heliodon::sky::{add_sun, bake_sky, day_frames};
 
 /// Display gamma of the sheet (the exponential operator's `1/γ` encoding).
 const SHEET_GAMMA: f32 = 2.2;
@@ -143,19 +142,9 @@ pub fn run(args: &SkyCompareArgs) -> anyhow::Result<()> {
                 false,
             )?;
             label = sky.name().to_string();
-            let mut image =
-                heliodon_envmap::bake::bake(projection.projection(), width, height, |view| {
-                    sky.rgb_radiance(view).map(|c| c as f32)
-                });
+            let mut image = bake_sky(sky.as_ref(), projection, args.width, &|_| {});
             let mean = mean_luminance(&image);
-            let disk = xyz_to_rgb_radiance(absolute_xyz_of(|l| sky.sun_spectral_radiance(l)));
-            add_disk(
-                &mut image,
-                projection.projection(),
-                column.sun_direction,
-                mean_angular_radius_rad(),
-                disk,
-            );
+            add_sun(&mut image, projection, sky.as_ref(), column.sun_direction);
             predictions.push(Prediction::of(sky.as_ref(), column));
             tiles.push((image, mean));
             bar.inc(1);
@@ -358,26 +347,31 @@ fn columns(args: &SkyCompareArgs) -> anyhow::Result<Vec<Column>> {
             args.frames
         )));
     }
-    Ok(day_frames(
-        lat,
-        lon,
+    let place = super::sky_render::place(lat, lon, args.place.utc_offset.as_deref())?;
+    let date = parse_date(date).map_err(facade)?;
+    let (day, warnings) = day_frames(
+        &place,
         date,
-        args.place.utc_offset.as_deref(),
         algorithm(args.place.algorithm),
         args.frames,
-        span(args.lowest_elevation)?,
-    )?
-    .into_iter()
-    .map(|f| {
-        let (_, azimuth) = heliodon_sky::model::angles_from_direction(f.sun_direction);
-        Column {
-            sun_direction: f.sun_direction,
-            elevation_deg: f.elevation_deg,
-            azimuth_deg: azimuth.to_degrees(),
-            label: format!("{} {:.0}", f.time.format("%H:%M"), f.elevation_deg),
-        }
-    })
-    .collect())
+        args.lowest_elevation,
+    )
+    .map_err(facade)?;
+    for w in &warnings {
+        warn(w);
+    }
+    Ok(day
+        .into_iter()
+        .map(|f| {
+            let (_, azimuth) = heliodon_sky::model::angles_from_direction(f.sun_direction);
+            Column {
+                sun_direction: f.sun_direction,
+                elevation_deg: f.elevation_deg,
+                azimuth_deg: azimuth.to_degrees(),
+                label: format!("{} {:.0}", f.time.format("%H:%M"), f.elevation_deg),
+            }
+        })
+        .collect())
 }
 
 /// `NAME=PATTERN` words of --extra.

@@ -4,24 +4,22 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use glam::DVec3;
-use heliodon_envmap::disk::add_disk;
+use heliodon::place::{parse_date, parse_utc_offset};
+use heliodon::sky::{add_sun, bake_sky, day_frames};
+use heliodon::{Meter, Place, ToneMap};
 use heliodon_envmap::projection::ProjectionKind;
 use heliodon_image::codec::{write, write_png, Format, WriteOptions};
 use heliodon_image::contact_sheet::{contact_sheet, SheetOptions};
 use heliodon_image::RgbImage;
-use heliodon_sky::model::{absolute_xyz_of, xyz_to_rgb_radiance};
-use heliodon_sky::solar_disk::mean_angular_radius_rad;
 use heliodon_sky::sun::orientation::to_scene_frame;
 use heliodon_sky::sun::{default_delta_t_s, position, Observer};
 
 use super::angles::{azimuth_rad, finite_rad, latitude_rad, longitude_rad, zenith_rad};
-use super::day::{day_frames, span};
 use super::sky_model;
 use super::sun::algorithm;
 use super::time::parse_time;
-use super::tonemapping::{choose, split_params, ChosenToneMapper};
-use crate::cli::{ProjectionArg, SkyRenderArgs};
-use crate::report::{input_error, progress_bar};
+use crate::cli::{ExposureModeArg, ProjectionArg, SkyRenderArgs};
+use crate::report::{facade, input_error, progress_bar, warn};
 
 /// One frame to render: the sun's world direction and a label for the contact sheet.
 struct Frame {
@@ -60,15 +58,14 @@ pub fn run(args: &SkyRenderArgs) -> anyhow::Result<()> {
     let tonemapper = tonemapper(args)?;
     let orientation = finite_rad("--orientation", args.orientation)?;
     let frames = frames(args)?;
-    let (width, height) = projection.default_size(args.width);
+    let (_, height) = projection.default_size(args.width);
     if let Some(parent) = args.output.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent)
             .with_context(|| format!("creating {}", parent.display()))?;
     }
 
     let bar = progress_bar(u64::from(height) * frames.len() as u64, "sky");
-    let mut tiles = Vec::with_capacity(frames.len());
-    for (i, frame) in frames.iter().enumerate() {
+    let bake = |frame: &Frame| -> anyhow::Result<RgbImage> {
         let sun = to_scene_frame(frame.sun_direction, orientation);
         let sky = sky_model::build(
             &args.model.model,
@@ -78,26 +75,45 @@ pub fn run(args: &SkyRenderArgs) -> anyhow::Result<()> {
             &args.model.atmosphere,
             true,
         )?;
-        let mut image = heliodon_envmap::bake::bake_with_progress(
-            projection.projection(),
-            width,
-            height,
-            |view| sky.rgb_radiance(view).map(|c| c as f32),
-            &|_| bar.inc(1),
-        );
+        let mut image = bake_sky(sky.as_ref(), projection, args.width, &|_| bar.inc(1));
         if !args.no_sun {
-            let disk_radiance =
-                xyz_to_rgb_radiance(absolute_xyz_of(|l| sky.sun_spectral_radiance(l)));
-            add_disk(
-                &mut image,
-                projection.projection(),
-                sun,
-                mean_angular_radius_rad(),
-                disk_radiance,
-            );
+            add_sun(&mut image, projection, sky.as_ref(), sun);
         }
+        Ok(image)
+    };
+    // One camera exposure for a day (by default): metered on the frame with the highest sun.
+    let one_exposure = frames.len() > 1 && args.exposure_mode != ExposureModeArg::PerFrame;
+    let mut metered = None;
+    let meter = if one_exposure {
+        let brightest = (0..frames.len())
+            .max_by(|&a, &b| {
+                frames[a]
+                    .sun_direction
+                    .y
+                    .total_cmp(&frames[b].sun_direction.y)
+            })
+            .expect("a day has frames");
+        let image = bake(&frames[brightest])?;
+        let meter = Meter::of(&image);
+        metered = Some((brightest, image));
+        Some(meter)
+    } else {
+        None
+    };
+    let mut tiles = Vec::with_capacity(frames.len());
+    for (i, frame) in frames.iter().enumerate() {
+        let image = match metered.take() {
+            Some((index, image)) if index == i => image,
+            other => {
+                metered = other;
+                bake(frame)?
+            }
+        };
         let path = frame_path(&args.output, i, frames.len());
-        let display = tonemapper.map(&image);
+        let display = match &meter {
+            Some(m) => tonemapper.map_at(m, &image).map_err(facade)?,
+            None => tonemapper.map(&image),
+        };
         match format {
             Format::Png => write_png(&path, &display, Default::default()),
             _ => write(&path, &image, &WriteOptions::default()),
@@ -128,14 +144,14 @@ pub fn run(args: &SkyRenderArgs) -> anyhow::Result<()> {
 
 /// The tone mapper of PNG frames and the contact sheet: the lecture's operators take --scale
 /// and --gamma, any other operator its --param words.
-fn tonemapper(args: &SkyRenderArgs) -> anyhow::Result<ChosenToneMapper> {
-    let mut params = split_params(&args.params)?;
+fn tonemapper(args: &SkyRenderArgs) -> anyhow::Result<ToneMap> {
+    let mut params = ToneMap::split_params(&args.params).map_err(facade)?;
     let (scale, gamma) = (args.scale.to_string(), args.gamma.to_string());
     if matches!(args.tonemap.as_str(), "scale-gamma" | "exponential") {
         params.push(("scale", &scale));
         params.push(("gamma", &gamma));
     }
-    choose(&args.tonemap, &params, args.exposure)
+    ToneMap::new(&args.tonemap, &params, args.exposure).map_err(facade)
 }
 
 /// The sun directions to render, from explicit angles, one time, or a day.
@@ -181,25 +197,40 @@ fn frames(args: &SkyRenderArgs) -> anyhow::Result<Vec<Frame>> {
                 ),
             }])
         }
-        (None, Some(date)) => Ok(day_frames(
-            lat,
-            lon,
-            date,
-            args.place.utc_offset.as_deref(),
-            algorithm,
-            args.frames,
-            span(args.lowest_elevation)?,
-        )?
-        .into_iter()
-        .map(|f| Frame {
-            sun_direction: f.sun_direction,
-            label: format!("{} el {:.1}", f.time.format("%H:%M"), f.elevation_deg),
-        })
-        .collect()),
+        (None, Some(date)) => {
+            let place = place(lat, lon, args.place.utc_offset.as_deref())?;
+            let date = parse_date(date).map_err(facade)?;
+            let (day, warnings) =
+                day_frames(&place, date, algorithm, args.frames, args.lowest_elevation)
+                    .map_err(facade)?;
+            for w in &warnings {
+                warn(w);
+            }
+            Ok(day
+                .into_iter()
+                .map(|f| Frame {
+                    sun_direction: f.sun_direction,
+                    label: format!(
+                        "{} el {:.1}",
+                        f.time.format("%Y-%m-%d %H:%M %:z"),
+                        f.elevation_deg
+                    ),
+                })
+                .collect())
+        }
         _ => Err(input_error(
             "with --lat/--lon give exactly one of --time (one frame) or --date (a day)",
         )),
     }
+}
+
+/// The place of --lat/--lon with the clock of --utc-offset (default the longitude's zone).
+pub fn place(lat: f64, lon: f64, utc_offset: Option<&str>) -> anyhow::Result<Place> {
+    let place = Place::new(lat, lon).map_err(facade)?;
+    Ok(match utc_offset {
+        Some(text) => place.with_utc_offset(parse_utc_offset(text).map_err(facade)?),
+        None => place,
+    })
 }
 
 /// `out/sky.exr` → `out/sky_007.exr` in a sequence; the path itself for a single frame.

@@ -1,6 +1,6 @@
 //! Times and dates from the command line.
 
-use chrono::{DateTime, FixedOffset, NaiveDate};
+use chrono::{DateTime, FixedOffset};
 
 use crate::report::input_error;
 
@@ -11,12 +11,6 @@ pub fn parse_time(flag: &str, text: &str) -> anyhow::Result<DateTime<FixedOffset
             "{flag} '{text}' is not an RFC 3339 time with UTC offset (e.g. 2026-06-21T12:00:00+02:00): {e}"
         ))
     })
-}
-
-/// A calendar date, YYYY-MM-DD.
-pub fn parse_date(flag: &str, text: &str) -> anyhow::Result<NaiveDate> {
-    NaiveDate::parse_from_str(text, "%Y-%m-%d")
-        .map_err(|e| input_error(format!("{flag} '{text}' is not a date YYYY-MM-DD: {e}")))
 }
 
 /// A UTC offset `±HH:MM` (or `Z`); without one, the longitude's nominal zone round(lon/15°) h.

@@ -61,6 +61,7 @@
 
 pub mod display;
 pub mod error;
+pub mod merge;
 pub mod moment;
 pub mod place;
 pub mod scene;

@@ -5,17 +5,19 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -p heliodon-cli
 h=target/release/heliodon
-$h render examples/bunny-day.toml --overwrite
+$h render examples/bunny-day.toml --mkdir --force
 cp out/bunny-day/day_sheet.png docs/images/render-bunny-day-sheet.png
-cp out/bunny-day/day_0002.png docs/images/render-bunny-day-morning.png
-$h render examples/bunny-twilight.toml --overwrite
+cp out/bunny-day/day_0001.png docs/images/render-bunny-day-morning.png
+$h render examples/bunny-day-preetham.toml --mkdir --force
+cp out/bunny-day-preetham/day_sheet.png docs/images/render-bunny-day-preetham-sheet.png
+$h render examples/bunny-twilight.toml --mkdir --force
 cp out/bunny-twilight/twilight_sheet.png docs/images/render-bunny-twilight-sheet.png
-$h render examples/bunny-in-photo.toml --overwrite
+$h render examples/bunny-in-photo.toml --mkdir --force
 cp out/bunny-in-photo/photo.png docs/images/render-bunny-in-photo.png
-$h render examples/bunny-in-photo.toml --overwrite --holdout lecture
+$h render examples/bunny-in-photo.toml --mkdir --force --holdout lecture
 cp out/bunny-in-photo/photo.png docs/images/render-bunny-in-photo-lecture-holdout.png
-$h render examples/terminator.toml --overwrite
+$h render examples/terminator.toml --mkdir --force
 cp out/terminator/bunny.png docs/images/render-terminator-fix.png
-$h render examples/terminator.toml --overwrite --no-terminator-fix
+$h render examples/terminator.toml --mkdir --force --no-terminator-fix
 cp out/terminator/bunny.png docs/images/render-terminator-nofix.png
 echo "images written to docs/images"

@@ -73,8 +73,8 @@ pub const ELEVATION: Quantity = Quantity {
     max: 9000.0,
 };
 
-/// The scene's orientation: the angle of the scene's −z axis with North (equivalently of
-/// its +z axis with South), degrees, positive towards East (the scene turned towards West);
+/// The scene's orientation: the compass azimuth of the scene's −z axis, degrees clockwise
+/// from North (a positive angle turns −z towards East and +z from South towards West);
 /// a compass azimuth φ appears in the scene at φ − orientation (docs/conventions.md).
 pub const ORIENTATION: Quantity = Quantity {
     key: "orientation_deg",

@@ -1346,3 +1346,32 @@ fn sky_render_frames_share_one_exposure() {
     eprintln!("per frame: {morning_auto} against {noon_auto}");
     assert!(morning / noon < 0.95 * (morning_auto / noon_auto));
 }
+
+#[test]
+fn a_span_without_sunrise_warns_and_a_missing_mesh_is_named_once() {
+    let dir = tempfile::tempdir().unwrap();
+    // Longyearbyen at midsummer: no sunrise, so the span is the whole day, with a warning.
+    let polar = DAY_SCENE
+        .replace("latitude_deg = 55.7858", "latitude_deg = 78.22")
+        .replace("longitude_deg = 12.5233", "longitude_deg = 15.65")
+        .replace("2026-03-20T12:00:00+01:00", "2026-06-21T12:00:00+01:00")
+        .replace("frames = 4", "frames = 2");
+    std::fs::write(dir.path().join("polar.toml"), polar).unwrap();
+    let out = render_in(dir.path(), &["polar.toml", "--frame-range", "0", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("no sunrise") && stderr.contains("midnight sun"), "{stderr}");
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    // Frames at the centres of 00:00–24:00 halves: 06:00 and 18:00.
+    let time = report["frames_rendered"][0]["time"].as_str().unwrap();
+    assert!(time.starts_with("2026-06-21T06:00:00"), "{time}");
+    let missing = DAY_SCENE.replace(
+        "type = \"sphere\"\n    radius = 0.3",
+        "type = \"mesh\"\n    file = \"nowhere.obj\"",
+    );
+    std::fs::write(dir.path().join("missing.toml"), missing).unwrap();
+    let out = render_in(dir.path(), &["missing.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.matches("nowhere.obj").count(), 1, "{stderr}");
+}

@@ -1358,9 +1358,16 @@ fn a_span_without_sunrise_warns_and_a_missing_mesh_is_named_once() {
         .replace("frames = 4", "frames = 2");
     std::fs::write(dir.path().join("polar.toml"), polar).unwrap();
     let out = render_in(dir.path(), &["polar.toml", "--frame-range", "0", "--json"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("no sunrise") && stderr.contains("midnight sun"), "{stderr}");
+    assert!(
+        stderr.contains("no sunrise") && stderr.contains("midnight sun"),
+        "{stderr}"
+    );
     let report: Value = serde_json::from_slice(&out.stdout).unwrap();
     // Frames at the centres of 00:00–24:00 halves: 06:00 and 18:00.
     let time = report["frames_rendered"][0]["time"].as_str().unwrap();

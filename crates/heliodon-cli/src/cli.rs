@@ -609,9 +609,9 @@ pub struct SkyCompareArgs {
     /// Number of columns through the day (with --date).
     #[arg(long, default_value_t = 8)]
     pub frames: u32,
-    /// With --date, the day runs while the sun's centre is above this elevation in degrees:
-    /// 0 from sunrise to sunset (columns at interval centres), −6 from civil dawn to dusk
-    /// (a negative value: the first and last column at that elevation).
+    /// With --date, the day runs while the sun's centre is above this true elevation in
+    /// degrees, [−18, 0]: 0 from sunrise to sunset (the upper limb on the refracted horizon),
+    /// −6 from civil dawn to dusk; columns at the centres of equal intervals.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub lowest_elevation: f64,
     /// Projection of each tile.
@@ -697,10 +697,10 @@ pub struct SkyRenderArgs {
     /// Number of frames through the day (with --date).
     #[arg(long, default_value_t = 1)]
     pub frames: u32,
-    /// With --date, the day runs while the sun's centre is above this elevation in degrees:
-    /// 0 from sunrise to sunset (frames at interval centres), −6 from civil dawn to dusk
-    /// (a negative value: the first and last frame at that elevation; for a model with
-    /// twilight, e.g. --model atmosphere).
+    /// With --date, the day runs while the sun's centre is above this true elevation in
+    /// degrees, [−18, 0]: 0 from sunrise to sunset (the upper limb on the refracted horizon),
+    /// −6 from civil dawn to dusk (for a model with twilight, e.g. --model atmosphere);
+    /// frames at the centres of equal intervals.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub lowest_elevation: f64,
     /// The scene's angle with South in degrees: turns the sky about the zenith.

@@ -187,15 +187,36 @@ pub enum HoldoutArg {
     Lecture,
 }
 
+/// How a sequence is exposed on the command line (`[tonemap] exposure_mode`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ExposureModeArg {
+    /// One camera exposure for every frame (metered once on the frame with the highest sun,
+    /// or --ev100): morning and evening come out darker than noon.
+    Sequence,
+    /// Each frame metered on itself.
+    PerFrame,
+}
+
 /// `heliodon render`
 #[derive(Debug, Args)]
 pub struct RenderArgs {
     /// Scene file (TOML); paths inside are relative to it.
     pub scene: PathBuf,
-    /// Frames of an [animation] to render, A..B (inclusive, 0-based) or a single N; frames whose
-    /// output already exists are skipped, so jobs can be split across machines.
-    #[arg(long)]
+    /// Frames of an [animation] to render, A..B (inclusive, 0-based) or a single N.
+    #[arg(long, value_name = "A..B")]
+    pub frame_range: Option<String>,
+    /// Deprecated spelling of --frame-range (--frames is a count elsewhere).
+    #[arg(long, hide = true)]
     pub frames: Option<String>,
+    /// Render only shard I of N of the frames (0-based), for a farm; default from
+    /// JOB_COMPLETION_INDEX/JOB_COMPLETION_COUNT (Kubernetes Indexed Job) or
+    /// SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT (SLURM array). A shard writes frames only;
+    /// --assemble makes the sheet and animation.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Make the contact sheet and animation from the frames on disk (rendering nothing).
+    #[arg(long)]
+    pub assemble: bool,
     /// Samples per pixel (overrides [film].spp).
     #[arg(long)]
     pub spp: Option<u32>,
@@ -205,12 +226,27 @@ pub struct RenderArgs {
     /// Random seed (overrides [film].seed).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Quick look: a quarter of the pixels and 4 samples per pixel.
+    /// Quick look: a quarter of the pixels and 4 samples per pixel, written beside the
+    /// real frames (`<stem>_preview…`), never over them.
     #[arg(long)]
     pub preview: bool,
-    /// Re-render frames whose output exists.
+    /// Re-render frames even when they are up to date (by default a frame is re-rendered
+    /// exactly when its scene, inputs, options or heliodon version changed).
+    #[arg(long, alias = "overwrite")]
+    pub force: bool,
+    /// Output instead of [film].output (may lie anywhere).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Create every missing folder of the output (without it, only the last level).
     #[arg(long)]
-    pub overwrite: bool,
+    pub mkdir: bool,
+    /// Exposure of a sequence (overrides [tonemap].exposure_mode).
+    #[arg(long, value_enum)]
+    pub exposure_mode: Option<ExposureModeArg>,
+    /// Camera exposure of a sequence in EV at ISO 100 instead of metering (overrides
+    /// [tonemap].ev100).
+    #[arg(long, allow_hyphen_values = true)]
+    pub ev100: Option<f64>,
     /// Turn multiple importance sampling off (light sampling only), to compare.
     #[arg(long)]
     pub no_mis: bool,
@@ -403,6 +439,33 @@ pub enum SunCommand {
     Path(SunPathArgs),
     /// The lecture's exercise: the Sun as a diffuse emitter → radiance, solid angle, irradiance.
     Emitter(EmitterArgs),
+    /// Sunrise, sunset, solar noon and the civil, nautical and astronomical twilights of a
+    /// date (NREL SPA positions; sunrise and sunset by the upper limb on the refracted
+    /// horizon, the centre at −0.8333°).
+    Times(SunTimesArgs),
+}
+
+/// `heliodon sun times`
+#[derive(Debug, Args)]
+pub struct SunTimesArgs {
+    /// Latitude in degrees, north-positive.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lat: f64,
+    /// Longitude in degrees, east-positive.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lon: f64,
+    /// The date, YYYY-MM-DD, on the local clock.
+    #[arg(long)]
+    pub date: String,
+    /// UTC offset of the local clock, e.g. +02:00; default: round(lon / 15°) hours.
+    #[arg(long, allow_hyphen_values = true)]
+    pub utc_offset: Option<String>,
+    /// Observer elevation above sea level in metres.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub elevation: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `heliodon sun path`
@@ -551,9 +614,9 @@ pub struct SkyCompareArgs {
     /// Number of columns through the day (with --date).
     #[arg(long, default_value_t = 8)]
     pub frames: u32,
-    /// With --date, the day runs while the sun's centre is above this elevation in degrees:
-    /// 0 from sunrise to sunset (columns at interval centres), −6 from civil dawn to dusk
-    /// (a negative value: the first and last column at that elevation).
+    /// With --date, the day runs while the sun's centre is above this true elevation in
+    /// degrees, [−18, 0]: 0 from sunrise to sunset (the upper limb on the refracted horizon),
+    /// −6 from civil dawn to dusk; columns at the centres of equal intervals.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub lowest_elevation: f64,
     /// Projection of each tile.
@@ -639,10 +702,10 @@ pub struct SkyRenderArgs {
     /// Number of frames through the day (with --date).
     #[arg(long, default_value_t = 1)]
     pub frames: u32,
-    /// With --date, the day runs while the sun's centre is above this elevation in degrees:
-    /// 0 from sunrise to sunset (frames at interval centres), −6 from civil dawn to dusk
-    /// (a negative value: the first and last frame at that elevation; for a model with
-    /// twilight, e.g. --model atmosphere).
+    /// With --date, the day runs while the sun's centre is above this true elevation in
+    /// degrees, [−18, 0]: 0 from sunrise to sunset (the upper limb on the refracted horizon),
+    /// −6 from civil dawn to dusk (for a model with twilight, e.g. --model atmosphere);
+    /// frames at the centres of equal intervals.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub lowest_elevation: f64,
     /// The scene's angle with South in degrees: turns the sky about the zenith.
@@ -678,4 +741,9 @@ pub struct SkyRenderArgs {
     /// Exposure adjustment in EV (stops) before tone mapping.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub exposure: f32,
+    /// Exposure of a day's frames: one camera exposure (metered on the frame with the
+    /// highest sun) or each frame metered on itself. The lecture's scale-gamma and
+    /// exponential mappings are a fixed exposure either way.
+    #[arg(long, value_enum, default_value_t = ExposureModeArg::Sequence)]
+    pub exposure_mode: ExposureModeArg,
 }

@@ -11,13 +11,13 @@
 #![deny(missing_docs)]
 
 pub mod atmosphere;
-pub mod day_sequence;
 pub mod error;
 pub mod hosek_wilkie;
 pub mod model;
 pub mod preetham1999;
 pub mod solar_disk;
 pub mod sun;
+pub mod sun_events;
 pub mod sun_path;
 
 pub use error::SkyError;

@@ -1,0 +1,200 @@
+"""Plots and docs/validation.md for validate.py."""
+
+import datetime
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+# AMS Glossary of Meteorology, "twilight" / "civil twilight": about 2–3.5 lx on a horizontal
+# surface at the end of civil twilight (sun at −6°) under a clear sky.
+AMS_CIVIL_END_LUX = (2.0, 3.5)
+
+
+def kider_plot(path, points, models):
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    sets = [("atmosphere", points)] + [(k, v[2]) for k, v in models.items()]
+    colours = {"atmosphere": "C0", "preetham": "C1", "hosek": "C2"}
+    for name, pts in sets:
+        g = np.array([p["gamma"] for p in pts])
+        r = np.array([p["model"] / p["meas"] for p in pts])
+        axes[0].scatter(g, r, s=4, alpha=0.5, label=name, color=colours[name])
+    axes[0].axhline(1, color="k", lw=0.8)
+    for b in (10, 25):
+        axes[0].axvline(b, color="grey", lw=0.6, ls="--")
+    axes[0].set_yscale("log")
+    axes[0].set_xlabel("angle from the sun (°)")
+    axes[0].set_ylabel("model / measured luminance")
+    axes[0].set_title("Kider et al. 2014, 2013-05-27, 14 scans × 80 directions")
+    axes[0].legend(markerscale=3)
+    meas = np.array([p["meas"] for p in points])
+    model = np.array([p["model"] for p in points])
+    axes[1].loglog(meas, model, ".", ms=3, color="C0")
+    lo, hi = meas.min() * 0.8, meas.max() * 1.25
+    axes[1].plot([lo, hi], [lo, hi], "k", lw=0.8)
+    axes[1].set_xlabel("measured luminance (cd/m²)")
+    axes[1].set_ylabel("atmosphere (cd/m²)")
+    axes[1].set_title("every direction, every scan")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def kider_scan_plot(path, points):
+    """Measured vs model per direction for three scans, along the scan order."""
+    times = sorted({p["time"] for p in points})
+    pick = [times[0], times[len(times) // 2], times[-1]]
+    fig, axes = plt.subplots(3, 1, figsize=(11, 7), sharex=True)
+    for ax, t in zip(axes, pick):
+        pts = [p for p in points if p["time"] == t]
+        ax.semilogy([p["meas"] for p in pts], "k.-", lw=0.6, ms=3, label="measured")
+        ax.semilogy([p["model"] for p in pts], "C0.-", lw=0.6, ms=3, label="atmosphere")
+        ax.set_title(f"{t.replace('.', ':')[:5]} EDT, sun at {pts[0]['sun_elev']:.1f}°",
+                     fontsize=9)
+        ax.set_ylabel("cd/m²")
+    axes[0].legend()
+    axes[-1].set_xlabel("scan sample (rings at 12°, 34°, 53°, 72°, 90° elevation)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def twilight_plot(path, elevs, ghi, zen, sp):
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    ax = axes[0]
+    ax.semilogy(elevs, ghi, "C0-", label="heliodon atmosphere")
+    ax.fill_between(sp["sun_elevation_deg"], sp["E_p25_lux"], sp["E_p75_lux"], color="k",
+                    alpha=0.2, label="Spitschan 2016 rural, quartiles")
+    ax.semilogy(sp["sun_elevation_deg"], sp["E_median_lux"], "ko", ms=4, label="median")
+    ax.plot([-6, -6], AMS_CIVIL_END_LUX, "r-", lw=4, label="AMS Glossary, end of civil twilight")
+    ax.set_xlim(10, -18)
+    ax.set_xlabel("sun elevation (°)")
+    ax.set_ylabel("horizontal illuminance (lx)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    axes[1].semilogy(elevs, zen, "C0-")
+    axes[1].set_xlim(10, -18)
+    axes[1].set_xlabel("sun elevation (°)")
+    axes[1].set_ylabel("zenith luminance (cd/m²)")
+    axes[1].grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def disort_plot(path, disort_results):
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for k, (tau, detail) in enumerate(sorted(disort_results.items())):
+        for d in detail:
+            ax.plot(d["gamma"].ravel(), d["ratio"].ravel(), ".", ms=4, color=f"C{k}",
+                    label=f"τ₅₅₀ = {tau}" if d is detail[0] else None)
+    ax.axhline(1, color="k", lw=0.8)
+    ax.set_xlabel("angle from the sun (°)")
+    ax.set_ylabel("heliodon / DISORT luminance")
+    ax.set_title("DISORT 32 streams, same optical depths, ω and phase functions; sun 30°, 60°")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_doc(doc, rows, res, kp, models, twilight, disort_results, extra):
+    img = doc.parent / "images" / "validation"
+    img.mkdir(parents=True, exist_ok=True)
+    kider_plot(img / "kider-ratio.png", kp, models)
+    kider_scan_plot(img / "kider-scans.png", kp)
+    twilight_plot(img / "twilight.png", *twilight)
+    disort_plot(img / "disort.png", disort_results)
+    s = res["speed"]
+    lines = [
+        "# Validation of the atmosphere",
+        "",
+        "Made by `bench/validation/validate.py` (see its header to run it) on "
+        f"{datetime.date.today().isoformat()}; heliodon's side is the release example "
+        "`validation_eval` of heliodon-sky"
+        + (f" with `{' '.join(f'{k}={v}' for k, v in extra.items())}`" if extra else "")
+        + ". Every reference was written by someone else; the inputs are the same on both sides. "
+        "The data and their licences are in `bench/validation/data/` (README.md there).",
+        "",
+        "## Targets (issue 12)",
+        "",
+        "| target | measured | wanted | |",
+        "| --- | --- | --- | --- |",
+        *rows,
+        "",
+        f"Speed in that run (release, shared 2-core machine): tables {s['table_build_s']:.2f} s, "
+        f"sky view {s['sky_view_s']:.2f} s (median of 5 sun positions), "
+        f"{s['evaluations_per_s']/1e6:.1f} M luminance look-ups/s on one thread.",
+        "",
+        "## Measured skies (Kider et al. 2014)",
+        "",
+        "Cornell, 2013-05-27, 09:30–12:45 EDT, 14 clear scans of 80 directions (sample 0 left "
+        "out); AERONET τ₅₅₀ = 0.095, α = 1.05, ozone 330 DU; ground albedo 0.2, observer at "
+        "250 m. The sun's elevation is SPA's (pvlib) at mid-scan; its azimuth in each scan's "
+        "own frame is the axis of mirror symmetry of the measured sky (the scanner's origin "
+        "drifts). Luminance 360–720 nm as the reduction of the data. The aureole is 10–25° from "
+        "the sun, the sky body more than 25°.",
+        "",
+        "![model / measured](images/validation/kider-ratio.png)",
+        "",
+        "![three scans](images/validation/kider-scans.png)",
+        "",
+    ]
+    for k, v in res["kider_models"].items():
+        lines.append(
+            f"- {k}, at the turbidity T = {v['turbidity']:.2f} of that aerosol: aureole "
+            f"×{v['aureole_median_ratio']:.2f}, sky body RMS {100*v['body_rms']:.1f} % "
+            f"(bias {100*v['body_bias']:+.1f} %), zenith ×{v['zenith_median_ratio']:.2f}, "
+            f"12° ring ×{v['horizon_median_ratio']:.2f}, chromaticity RMS {v['chroma_rms']:.4f}. "
+            "These are the fitted models' own limits (their fits do not reach such a clear day "
+            "well), not something heliodon can fix in them.")
+    a = res["kider"]
+    lines += [
+        f"- atmosphere: zenith ×{a['zenith_median_ratio']:.2f}, 12° ring "
+        f"×{a['horizon_median_ratio']:.2f}.",
+        "",
+        "## Radiative transfer with the same inputs (DISORT)",
+        "",
+        "disortpp (DISORT), 32 streams, Nakajima–Tanaka intensity correction, 128 phase "
+        "moments, plane-parallel, 26 layers to 100 km with heliodon's own profiles and vertical "
+        "optical depths (Rayleigh, ozone, aerosol extinction), its single-scattering albedo and "
+        "aerosol phase function; luminance from all 48 wavelengths; views 10–85° elevation × "
+        "9 azimuths, sun at 30° and 60°, ground albedo 0.2. The sun's own direction (< 3°) is left "
+        "out.",
+        "",
+        "![heliodon / DISORT](images/validation/disort.png)",
+        "",
+        "## Twilight (Spitschan et al. 2016)",
+        "",
+        "Rural dark-sky site (Cherry Springs, about 700 m), medians and quartiles per 0.5° bin; "
+        "weather not controlled. heliodon: observer at 700 m, τ₅₅₀ = 0.08, α = 1.3, "
+        "330 DU, albedo 0.15; horizontal illuminance (direct + sky) and zenith luminance.",
+        "",
+        "![twilight](images/validation/twilight.png)",
+        "",
+        "| sun elevation | heliodon (lx) | measured median (lx) | ratio |",
+        "| --- | --- | --- | --- |",
+    ]
+    for e, v in res["twilight"].items():
+        lines.append(f"| {float(e):.0f}° | {v['model_lux']:.4g} | {v['measured_median_lux']:.4g} "
+                     f"| {v['ratio']:.2f} |")
+    lines += [
+        "",
+        "## Direct normal illuminance (SPECTRL2)",
+        "",
+        "pvlib's `spectrum.spectrl2` (Bird & Riordan 1986) with the same τ₅₅₀ = 0.1, α = 1.3, "
+        "300 DU, 1.42 cm of precipitable water, sea-level pressure; its direct-beam "
+        "transmittance is applied to heliodon's extraterrestrial spectrum (ASTM G173 on the "
+        "10 nm grid), so both use the same sun.",
+        "",
+        "| sun elevation | heliodon (lx) | SPECTRL2 (lx) | ratio |",
+        "| --- | --- | --- | --- |",
+    ]
+    for e, v in res["spectrl2"].items():
+        lines.append(f"| {float(e):.0f}° | {v['model_lux']:.0f} | {v['spectrl2_lux']:.0f} | "
+                     f"{v['ratio']:.3f} |")
+    lines.append("")
+    doc.write_text("\n".join(lines))

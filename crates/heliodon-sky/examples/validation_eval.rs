@@ -1,0 +1,256 @@
+//! heliodon's side of the validation suite (`bench/validation/validate.py`): reads commands
+//! on stdin, one per line, and answers each on one line of stdout.
+//!
+//! ```text
+//! model NAME T ALB    use the analytic model NAME (preetham, hosek) at turbidity T and
+//!                     ground albedo ALB instead of the atmosphere (only `sun` and `dir`)
+//! atm key=value ...   configure (tau550, alpha, ssa, g, ozone_du, albedo, altitude_m,
+//!                     res=default|coarse); answers "atm <build seconds>"
+//! sun ELEV AZ         build the sky view for the sun at elevation ELEV and azimuth AZ
+//!                     (degrees, clockwise from North); answers "sun <build seconds>"
+//! dir ELEV AZ         answers "dir Y x y L450 L550 L650": luminance (cd/m², CIE 1931 over
+//!                     360–720 nm as the Kider reduction), chromaticity, spectral radiance
+//!                     (W·m⁻²·sr⁻¹·nm⁻¹)
+//! spec ELEV AZ        answers "spec" and the 48 spectral radiances of the grid
+//! irr                 answers "irr DNI_lux DHI_lux GHI_lux DNI_W DHI_W" (W·m⁻² over 360–830 nm)
+//! dnispec             answers "dnispec" and the 48 direct normal spectral irradiances
+//! tau                 answers "tau" and 3 × 48 vertical optical depths (Rayleigh, aerosol
+//!                     extinction, ozone) of the configured atmosphere
+//! etr                 answers "etr" and the 48 extraterrestrial irradiances of the grid
+//! phase               answers "phase ω cs g": the aerosol single-scattering albedo and
+//!                     phase function (Cornette–Shanks asymmetry g) of the atmosphere
+//! turbidity TAU ALPHA answers "turbidity T": Preetham's turbidity of that aerosol
+//! speed N             answers "speed <evaluations per second>" of N luminance look-ups
+//! ```
+//!
+//! Run: `cargo run --release -p heliodon-sky --example validation_eval`.
+
+use std::io::{BufRead, Write};
+use std::time::Instant;
+
+use glam::DVec3;
+use heliodon_atmosphere::spectral::{wavelength_nm, WAVELENGTH_COUNT};
+use heliodon_atmosphere::{Atmosphere, AtmosphereConfig, SkyView, TableResolution};
+use heliodon_color::cie1931_2deg;
+use heliodon_sky::{SkyModel, SkyModelKind, SkyParams};
+
+fn direction(elevation_deg: f64, azimuth_deg: f64) -> DVec3 {
+    let (e, a) = (elevation_deg.to_radians(), azimuth_deg.to_radians());
+    DVec3::new(a.sin() * e.cos(), e.sin(), -a.cos() * e.cos())
+}
+
+/// CIE 1931 XYZ (×683) of a sampled spectrum over 360–720 nm, 1 nm trapezoids of its linear
+/// interpolant: the reduction the Kider data went through.
+fn xyz_360_720(s: &[f64; WAVELENGTH_COUNT]) -> [f64; 3] {
+    let cmf = cie1931_2deg();
+    let mut out = [0.0; 3];
+    for l in 360..=720 {
+        let w = if l == 360 || l == 720 { 0.5 } else { 1.0 };
+        let x = (l - 360) as f64 / 10.0;
+        let i = (x as usize).min(WAVELENGTH_COUNT - 2);
+        let t = x - i as f64;
+        let v = s[i] + t * (s[i + 1] - s[i]);
+        let c = cmf.at(l as f64);
+        for k in 0..3 {
+            out[k] += 683.0 * w * v * c[k];
+        }
+    }
+    out
+}
+
+fn parse_config(words: &[&str]) -> Result<AtmosphereConfig, String> {
+    let mut c = AtmosphereConfig::default();
+    for w in words {
+        let (k, v) = w.split_once('=').ok_or(format!("{w}: not key=value"))?;
+        if k == "res" {
+            c.resolution = match v {
+                "default" => TableResolution::default(),
+                "coarse" => TableResolution::coarse(),
+                _ => return Err(format!("res={v}")),
+            };
+            continue;
+        }
+        let x: f64 = v.parse().map_err(|_| format!("{w}: not a number"))?;
+        match k {
+            "tau550" => c.aerosol.optical_depth_550 = x,
+            "alpha" => c.aerosol.angstrom_exponent = x,
+            "ssa" => c.aerosol.single_scattering_albedo = x,
+            "g" => c.aerosol.asymmetry = x,
+            "ozone_du" => c.ozone_column_du = x,
+            "albedo" => c.ground_albedo = x,
+            "altitude_m" => c.observer_altitude_m = x,
+            _ => return Err(format!("unknown key {k}")),
+        }
+    }
+    Ok(c)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let stdin = std::io::stdin();
+    let mut out = std::io::BufWriter::new(std::io::stdout());
+    let mut atmosphere: Option<Atmosphere> = None;
+    let mut sky: Option<SkyView> = None;
+    let mut analytic: Option<(SkyModelKind, f64, f64)> = None;
+    let mut analytic_sky: Option<Box<dyn SkyModel>> = None;
+    for line in stdin.lock().lines() {
+        let line = line?;
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let num = |k: usize| -> Result<f64, String> {
+            words
+                .get(k)
+                .ok_or(format!("{line}: missing argument"))?
+                .parse::<f64>()
+                .map_err(|e| format!("{line}: {e}"))
+        };
+        match words.first().copied() {
+            None => continue,
+            Some("model") => {
+                let kind: SkyModelKind = words.get(1).ok_or("model NAME")?.parse()?;
+                analytic = Some((kind, num(2)?, num(3)?));
+                writeln!(out, "model")?;
+            }
+            Some("atm") => {
+                analytic = None;
+                let t = Instant::now();
+                atmosphere = Some(Atmosphere::new(&parse_config(&words[1..])?, None)?);
+                sky = None;
+                writeln!(out, "atm {:.4}", t.elapsed().as_secs_f64())?;
+            }
+            Some("tau") => {
+                let a = atmosphere.as_ref().ok_or("tau before atm")?;
+                let text: Vec<String> = a
+                    .vertical_optical_depths()
+                    .iter()
+                    .flatten()
+                    .map(|x| format!("{x:.6e}"))
+                    .collect();
+                writeln!(out, "tau {}", text.join(" "))?;
+            }
+            Some("phase") => {
+                let a = atmosphere.as_ref().ok_or("phase before atm")?;
+                let aerosol = &a.config().aerosol;
+                writeln!(
+                    out,
+                    "phase {} cs {}",
+                    aerosol.single_scattering_albedo, aerosol.asymmetry
+                )?;
+            }
+            Some("turbidity") => {
+                // Preetham 1999 App. A: β = 0.04608 T − 0.04586 at 1 µm, so from τ₅₅₀, α.
+                let beta = num(1)? * 0.55f64.powf(num(2)?);
+                writeln!(out, "turbidity {}", (beta + 0.04586) / 0.04608)?;
+            }
+            Some("etr") => {
+                let e = heliodon_atmosphere::solar_spectrum::astm_g173()?.extraterrestrial_on_grid();
+                let text: Vec<String> = e.iter().map(|x| format!("{x:.6e}")).collect();
+                writeln!(out, "etr {}", text.join(" "))?;
+            }
+            Some("sun") if analytic.is_some() => {
+                let (kind, turbidity, ground_albedo) = analytic.ok_or("no model")?;
+                let params = SkyParams {
+                    sun_direction: direction(num(1)?, num(2)?),
+                    turbidity,
+                    ground_albedo,
+                };
+                analytic_sky = Some(kind.build(&params)?);
+                writeln!(out, "sun 0")?;
+            }
+            Some("dir") if analytic.is_some() => {
+                let s = analytic_sky.as_ref().ok_or("dir before sun")?;
+                let v = direction(num(1)?, num(2)?);
+                let xyz = s.xyz(v);
+                let sum = xyz.x + xyz.y + xyz.z;
+                writeln!(
+                    out,
+                    "dir {:.6e} {:.6} {:.6} {:.6e} {:.6e} {:.6e}",
+                    xyz.y,
+                    xyz.x / sum,
+                    xyz.y / sum,
+                    s.spectral_radiance(v, 450.0),
+                    s.spectral_radiance(v, 550.0),
+                    s.spectral_radiance(v, 650.0)
+                )?;
+            }
+            Some("sun") => {
+                let a = atmosphere.as_ref().ok_or("sun before atm")?;
+                let t = Instant::now();
+                sky = Some(a.sky_view(direction(num(1)?, num(2)?))?);
+                writeln!(out, "sun {:.4}", t.elapsed().as_secs_f64())?;
+            }
+            Some(cmd) => {
+                let s = sky.as_ref().ok_or("query before sun")?;
+                match cmd {
+                    "dir" => {
+                        let v = direction(num(1)?, num(2)?);
+                        let xyz = xyz_360_720(&s.spectral_radiance_samples(v));
+                        let sum = xyz[0] + xyz[1] + xyz[2];
+                        writeln!(
+                            out,
+                            "dir {:.6e} {:.6} {:.6} {:.6e} {:.6e} {:.6e}",
+                            xyz[1],
+                            xyz[0] / sum,
+                            xyz[1] / sum,
+                            s.spectral_radiance(v, 450.0),
+                            s.spectral_radiance(v, 550.0),
+                            s.spectral_radiance(v, 650.0)
+                        )?;
+                    }
+                    "spec" => {
+                        let v = s.spectral_radiance_samples(direction(num(1)?, num(2)?));
+                        let text: Vec<String> = v.iter().map(|x| format!("{x:.6e}")).collect();
+                        writeln!(out, "spec {}", text.join(" "))?;
+                    }
+                    "irr" => {
+                        let dhi = s.diffuse_horizontal_spectral_irradiance(64);
+                        let dhi_xyz = heliodon_atmosphere::spectral::spectrum_to_xyz_weighted(&dhi);
+                        let dni_lux = s.sun_xyz_irradiance().y;
+                        let dhi_lux = 683.0 * dhi_xyz[1];
+                        let sin_e = s.sun_direction().y.max(0.0);
+                        let dni_w = s.direct_normal_irradiance_w_m2(360.0, 830.0);
+                        let dhi_w: f64 = (0..WAVELENGTH_COUNT)
+                            .map(|i| {
+                                let w = if i == 0 || i + 1 == WAVELENGTH_COUNT {
+                                    5.0
+                                } else {
+                                    10.0
+                                };
+                                w * dhi[i]
+                            })
+                            .sum();
+                        writeln!(
+                            out,
+                            "irr {:.6e} {:.6e} {:.6e} {:.6e} {:.6e}",
+                            dni_lux,
+                            dhi_lux,
+                            dni_lux * sin_e + dhi_lux,
+                            dni_w,
+                            dhi_w
+                        )?;
+                    }
+                    "dnispec" => {
+                        let text: Vec<String> = (0..WAVELENGTH_COUNT)
+                            .map(|i| format!("{:.6e}", s.sun_spectral_irradiance(wavelength_nm(i))))
+                            .collect();
+                        writeln!(out, "dnispec {}", text.join(" "))?;
+                    }
+                    "speed" => {
+                        let n = num(1)? as usize;
+                        let t = Instant::now();
+                        let mut acc = 0.0;
+                        for k in 0..n {
+                            let f = (k as f64 + 0.5) / n as f64;
+                            let (z, a) = (f * 1.5, f * 6283.0);
+                            let v = DVec3::new(z.sin() * a.sin(), z.cos(), -z.sin() * a.cos());
+                            acc += s.xyz(v).y;
+                        }
+                        let dt = t.elapsed().as_secs_f64();
+                        writeln!(out, "speed {:.4e} {acc:.3e}", n as f64 / dt)?;
+                    }
+                    _ => return Err(format!("unknown command {cmd}").into()),
+                }
+            }
+        }
+        out.flush()?;
+    }
+    Ok(())
+}

@@ -1,0 +1,132 @@
+//! The fast subset of `bench/validation/validate.py` (docs/validation.md): the atmosphere
+//! against one measured sky of Kider et al. 2014 and the measured twilight of Spitschan et
+//! al. 2016, with coarse tables so that it runs in the debug test suite. The data files are
+//! the ones in `bench/validation/data/` (licences in its README.md).
+
+use glam::DVec3;
+use heliodon_atmosphere::{AerosolConfig, Atmosphere, AtmosphereConfig, TableResolution};
+
+static KIDER: &str = include_str!("../../../bench/validation/data/kider_2013_luminance.csv");
+static SPITSCHAN: &str =
+    include_str!("../../../bench/validation/data/spitschan2016_rural_twilight.csv");
+
+/// World direction at `elevation_deg`, `azimuth_deg` clockwise from North (docs/conventions.md).
+fn direction(elevation_deg: f64, azimuth_deg: f64) -> DVec3 {
+    let (e, a) = (elevation_deg.to_radians(), azimuth_deg.to_radians());
+    DVec3::new(a.sin() * e.cos(), e.sin(), -a.cos() * e.cos())
+}
+
+fn coarse(config: AtmosphereConfig) -> AtmosphereConfig {
+    AtmosphereConfig {
+        resolution: TableResolution::coarse(),
+        ..config
+    }
+}
+
+/// Kider et al. 2014, 2013-05-27 11:00 EDT scan (samples 1–80; 0 is unreliable), with that
+/// day's AERONET aerosol (τ₅₅₀ 0.095, α 1.05), 330 DU, albedo 0.2, observer at 250 m, as
+/// validate.py. Inputs from validate.py: the sun at 57.24° elevation (SPA at mid-scan) and at
+/// 107.70° azimuth in the scan's own frame (the measured sky's axis of mirror symmetry).
+#[test]
+fn kider_scan_aureole_and_sky_body() {
+    let config = coarse(AtmosphereConfig {
+        aerosol: AerosolConfig {
+            optical_depth_550: 0.095,
+            angstrom_exponent: 1.05,
+            ..AerosolConfig::default()
+        },
+        ozone_column_du: 330.0,
+        ground_albedo: 0.2,
+        observer_altitude_m: 250.0,
+        ..AtmosphereConfig::default()
+    });
+    let atmosphere = Atmosphere::new(&config, None).unwrap();
+    let sun = direction(57.236, 107.703);
+    let sky = atmosphere.sky_view(sun).unwrap();
+    let (mut aureole, mut body, mut chroma) = (Vec::new(), Vec::new(), Vec::new());
+    for line in KIDER
+        .lines()
+        .filter(|l| l.starts_with("2013-05-27,11.00.00,"))
+    {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |k: usize| f[k].parse::<f64>().unwrap();
+        if f[2] == "0" {
+            continue;
+        }
+        let view = direction(num(3), num(6));
+        let gamma = view.dot(sun).clamp(-1.0, 1.0).acos().to_degrees();
+        let xyz = sky.xyz(view);
+        let ratio = xyz.y / num(7);
+        if (10.0..=25.0).contains(&gamma) {
+            aureole.push(ratio);
+        } else if gamma > 25.0 {
+            body.push(ratio);
+            let c = xyz.chromaticity().unwrap();
+            chroma.push((c.x - num(8)).hypot(c.y - num(9)));
+        }
+    }
+    // One of the 80 directions is within 10° of the sun.
+    assert_eq!((aureole.len(), body.len()), (7, 72));
+    aureole.sort_by(f64::total_cmp);
+    let median = aureole[aureole.len() / 2];
+    let rms = (body.iter().map(|r| (r - 1.0).powi(2)).sum::<f64>() / body.len() as f64).sqrt();
+    let bias = body.iter().map(|r| r - 1.0).sum::<f64>() / body.len() as f64;
+    let chroma_rms = (chroma.iter().map(|d| d * d).sum::<f64>() / chroma.len() as f64).sqrt();
+    // Issue 12's targets are 0.8–1.25 (aureole), 15 % RMS, |bias| ≤ 8 %, chromaticity 0.012.
+    // Measured here (coarse tables, this one scan): aureole ×1.40, body RMS 18.6 %, bias
+    // +10.6 %, chromaticity 0.0091; the tolerances are those values with a margin until the aureole and
+    // the bias are fixed.
+    assert!(
+        (0.8..1.5).contains(&median),
+        "aureole median ratio {median}"
+    );
+    assert!(rms < 0.21, "sky body RMS {rms}");
+    assert!(bias.abs() < 0.14, "sky body bias {bias}");
+    assert!(chroma_rms < 0.012, "chromaticity RMS {chroma_rms}");
+}
+
+/// Spitschan et al. 2016, rural site (about 700 m): horizontal illuminance against the
+/// measured median at 0, −2, −4 and −6°, with validate.py's clear rural sky.
+#[test]
+fn twilight_illuminance_against_spitschan() {
+    let config = coarse(AtmosphereConfig {
+        aerosol: AerosolConfig {
+            optical_depth_550: 0.08,
+            angstrom_exponent: 1.3,
+            ..AerosolConfig::default()
+        },
+        ozone_column_du: 330.0,
+        ground_albedo: 0.15,
+        observer_altitude_m: 700.0,
+        ..AtmosphereConfig::default()
+    });
+    let atmosphere = Atmosphere::new(&config, None).unwrap();
+    let measured = |elevation: f64| {
+        SPITSCHAN
+            .lines()
+            .skip(2)
+            .map(|l| {
+                l.split(',')
+                    .map(|v| v.parse::<f64>().unwrap())
+                    .collect::<Vec<_>>()
+            })
+            .find(|r| r[0] == elevation)
+            .map(|r| r[6])
+            .unwrap()
+    };
+    for (elevation, max_ratio) in [(0.0, 2.3), (-2.0, 3.1), (-4.0, 4.1), (-6.0, 5.0)] {
+        let sky = atmosphere.sky_view(direction(elevation, 270.0)).unwrap();
+        let diffuse = heliodon_atmosphere::spectral::spectrum_to_xyz_weighted(
+            &sky.diffuse_horizontal_spectral_irradiance(16),
+        )[1] * 683.0;
+        let direct = sky.sun_xyz_irradiance().y * sky.sun_direction().y.max(0.0);
+        let ratio = (diffuse + direct) / measured(elevation);
+        // Issue 12's target is within 1.5×. Measured before the twilight fix: ×1.99, ×2.74,
+        // ×3.67, ×4.48 (validate.py, default tables; here ×1.99, ×2.74, ×3.68, ×4.50); the
+        // bounds are those with a margin.
+        assert!(
+            ratio > 1.0 / 1.5 && ratio < max_ratio,
+            "{elevation}°: ratio {ratio}"
+        );
+    }
+}

@@ -243,6 +243,27 @@ def cornette_shanks(g):
     return lambda mu: (1 - g * g) * (1 + mu * mu) / ((2 + g * g) * (1 + g * g - 2 * g * mu) ** 1.5)
 
 
+def us76_relative_density(z_m):
+    """US Standard Atmosphere 1976 density / sea level at geometric altitude (as rayleigh.rs)."""
+    layers = [(0, 288.15, -6.5), (11, 216.65, 0), (20, 216.65, 1.0), (32, 228.65, 2.8),
+              (47, 270.65, 0), (51, 270.65, -2.8), (71, 214.65, -2.0)]
+    k = 9.80665 * 28.9644 / 8.31432
+    h = 6356.766 * (z_m / 1000) / (6356.766 + z_m / 1000)
+    out = np.zeros_like(h)
+    ln_p = 0.0
+    for i, (hb, tb, lapse) in enumerate(layers):
+        top = layers[i + 1][0] if i + 1 < len(layers) else np.inf
+        hh = np.minimum(h, top) - hb
+        t = tb + lapse * hh
+        d = -k * hh / tb if lapse == 0 else k / lapse * np.log(tb / t)
+        sel = (h >= hb) & (h <= top)
+        out[sel] = (np.exp(ln_p + d) * 288.15 / t)[sel]
+        if np.isfinite(top):
+            tt = tb + lapse * (top - hb)
+            ln_p += -k * (top - hb) / tb if lapse == 0 else k / lapse * math.log(tb / tt)
+    return out
+
+
 def disort_sky(tau_r, tau_m, tau_o, ssa_m, aerosol_moments, albedo, sun_elev, view_elevs,
                view_rel_az, h_r=8434.5, h_m=1200.0, nstr=32, nmom=128):
     """Radiance per unit normal solar irradiance (sr⁻¹) at the ground, plane-parallel, 60
@@ -258,7 +279,11 @@ def disort_sky(tau_r, tau_m, tau_o, ssa_m, aerosol_moments, albedo, sun_elev, vi
     zz = np.linspace(0, 100e3, 200001)
     cum = np.concatenate([[0], np.cumsum(0.5 * (tent(zz[1:]) + tent(zz[:-1])) * np.diff(zz))])
     col_o = np.interp(top, zz, cum) - np.interp(bot, zz, cum)
-    fr = col_exp(h_r) / h_r
+    # Air: heliodon's default US Standard Atmosphere 1976 profile (rayleigh.rs).
+    zr = np.linspace(0, 100e3, 100001)
+    air = us76_relative_density(zr)
+    cum_r = np.concatenate([[0], np.cumsum(0.5 * (air[1:] + air[:-1]) * np.diff(zr))])
+    fr = (np.interp(top, zr, cum_r) - np.interp(bot, zr, cum_r)) / cum_r[-1]
     fm = col_exp(h_m) / (h_m * (1 - math.exp(-100e3 / h_m)))
     fo = col_o / 15e3
     dr, dm, do = tau_r * fr, tau_m * fm, tau_o * fo

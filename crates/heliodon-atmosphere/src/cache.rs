@@ -33,7 +33,7 @@ use crate::spectral::{WAVELENGTH_COUNT, WAVELENGTH_MIN_NM, WAVELENGTH_STEP_NM};
 use crate::transmittance::TransmittanceLut;
 
 /// Version of the file layout and of the table physics; bump on any change to either.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 const MAGIC: &[u8; 8] = b"HLDNATM\n";
 const HEADER_BYTES: usize = 8 + 4 + 8 + 4 * 5;
 
@@ -108,6 +108,7 @@ impl TablesCache {
             .f64(WAVELENGTH_STEP_NM)
             .f64(config.ground_radius_m)
             .f64(config.top_radius_m)
+            .usize(config.air_profile as usize)
             .f64(config.rayleigh_scale_height_m)
             .f64(a.optical_depth_550)
             .f64(a.angstrom_exponent)

@@ -5,7 +5,8 @@
 //! | `ground_radius_m` | m | > 0 | 6 360 000 | Bruneton 2017 §4, Hillaire 2020 |
 //! | `top_radius_m` | m | > ground | 6 460 000 (100 km atmosphere) | Hillaire 2020 (Bruneton: 6 420 km) |
 //! | `observer_altitude_m` | m | 0 ≤ h < top − ground | 0 | |
-//! | `rayleigh_scale_height_m` | m | 1000..=20 000 | 8434.5 | [`crate::constituents::rayleigh`] |
+//! | `air_profile` | | | [`AirProfile::UsStandard1976`] | US Standard Atmosphere 1976 |
+//! | `rayleigh_scale_height_m` | m | 1000..=20 000 | 8434.5 | [`crate::constituents::rayleigh`] (only with [`AirProfile::Exponential`]) |
 //! | `aerosol` | | | [`AerosolConfig`] | |
 //! | `ozone_column_du` | DU | 0..=1000 | 300 | Bruneton 2017 §4 |
 //! | `ground_albedo` | – | 0..=1 | 0.3 | Bruneton 2017 §4 (Hillaire: 0.3) |
@@ -16,6 +17,19 @@
 
 use crate::constituents::{mie, rayleigh};
 use crate::error::AtmosphereError;
+
+/// Vertical profile of the air density (Rayleigh scattering).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum AirProfile {
+    /// The US Standard Atmosphere 1976
+    /// ([`crate::constituents::rayleigh::us_standard_1976_relative_density`]): the same column
+    /// as the exponential one, but 1.3× less air at 20 km and 2.3× less at 35 km, where the
+    /// twilight sky is lit.
+    #[default]
+    UsStandard1976,
+    /// `exp(−h / rayleigh_scale_height_m)` (Bruneton 2017, Hillaire 2020).
+    Exponential,
+}
 
 /// Aerosol parameters ([`crate::constituents::mie`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -109,7 +123,9 @@ impl Default for TableResolution {
 impl TableResolution {
     /// Small tables for previews and tests, about 8 times cheaper to build than the defaults.
     ///
-    /// Measured zenith luminance (cd/m², T = 3, ground albedo 0.2, observer at sea level)
+    /// Measured zenith luminance (cd/m², T = 3, ground albedo 0.2, observer at sea level,
+    /// with the exponential air profile of table format 2; the convergence with the US
+    /// Standard Atmosphere is checked in the sky-view tests)
     /// against a converged model (Ψ_ms on 128 × 32 nodes with 1024 directions and 60 steps,
     /// sky view 120 steps × 256 elevations, other sizes default):
     ///
@@ -192,7 +208,9 @@ pub struct AtmosphereConfig {
     pub top_radius_m: f64,
     /// Altitude of the observer above the ground, m. Not part of the precomputed tables.
     pub observer_altitude_m: f64,
-    /// Scale height of the air density, m.
+    /// Vertical profile of the air density.
+    pub air_profile: AirProfile,
+    /// Scale height of the air density, m, with [`AirProfile::Exponential`].
     pub rayleigh_scale_height_m: f64,
     /// Aerosols.
     pub aerosol: AerosolConfig,
@@ -212,6 +230,7 @@ impl Default for AtmosphereConfig {
             ground_radius_m: 6_360_000.0,
             top_radius_m: 6_460_000.0,
             observer_altitude_m: 0.0,
+            air_profile: AirProfile::default(),
             rayleigh_scale_height_m: rayleigh::DEFAULT_SCALE_HEIGHT_M,
             aerosol: AerosolConfig::default(),
             ozone_column_du: 300.0,

@@ -674,10 +674,12 @@ pub(crate) mod validation {
         // of civil twilight are the usual orders of magnitude (Rozenberg 1966, *Twilight: A
         // Study in Atmospheric Optics*). The bands below are about the converged model: this
         // configuration with Ψ_ms on 128 × 32 nodes, 512 directions and 40 steps and a sky
-        // view of 120 steps × 256 elevations gives 153.9 (0°), 1.072 (−6°) and 0.0328 (−9°)
-        // cd/m², the coarse tables 154.9, 1.091 and 0.0322 (+0.6 %, +1.8 %, −1.9 %).
+        // view of 120 steps × 256 elevations gives 138.9 (0°), 0.3990 (−6°) and 0.01102 (−9°)
+        // cd/m², the coarse tables 139.6, 0.4072 and 0.01071 (+0.5 %, +2.1 %, −2.8 %), with
+        // the US Standard Atmosphere's air (with the exponential air of the sea-level scale
+        // height: 153.9, 1.072 and 0.0328, the twilight 2.7–3× brighter).
         let z9 = zenith(-9.0);
-        for (z, converged, tol) in [(z0, 153.9, 0.05), (z6, 1.072, 0.08), (z9, 0.0328, 0.08)] {
+        for (z, converged, tol) in [(z0, 138.9, 0.05), (z6, 0.3990, 0.08), (z9, 0.01102, 0.08)] {
             assert!((z / converged - 1.0).abs() < tol, "{z} vs {converged}");
         }
         // The disk is hidden by the planet at −0.5° (radius 0.27°), visible at +0.5°.

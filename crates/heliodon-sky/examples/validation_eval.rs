@@ -5,7 +5,8 @@
 //! model NAME T ALB    use the analytic model NAME (preetham, hosek) at turbidity T and
 //!                     ground albedo ALB instead of the atmosphere (only `sun` and `dir`)
 //! atm key=value ...   configure (tau550, alpha, ssa, g, ozone_du, albedo, altitude_m,
-//!                     res=default|coarse); answers "atm <build seconds>"
+//!                     air=us76|exp, res=default|coarse, and the table sizes tmu talt tsteps msmu
+//!                     msalt msdir mssteps saz sel ssteps); answers "atm <build seconds>"
 //! sun ELEV AZ         build the sky view for the sun at elevation ELEV and azimuth AZ
 //!                     (degrees, clockwise from North); answers "sun <build seconds>"
 //! dir ELEV AZ         answers "dir Y x y L450 L550 L650": luminance (cd/m², CIE 1931 over
@@ -30,7 +31,7 @@ use std::time::Instant;
 
 use glam::DVec3;
 use heliodon_atmosphere::spectral::{wavelength_nm, WAVELENGTH_COUNT};
-use heliodon_atmosphere::{Atmosphere, AtmosphereConfig, SkyView, TableResolution};
+use heliodon_atmosphere::{AirProfile, Atmosphere, AtmosphereConfig, SkyView, TableResolution};
 use heliodon_color::cie1931_2deg;
 use heliodon_sky::{SkyModel, SkyModelKind, SkyParams};
 
@@ -62,6 +63,14 @@ fn parse_config(words: &[&str]) -> Result<AtmosphereConfig, String> {
     let mut c = AtmosphereConfig::default();
     for w in words {
         let (k, v) = w.split_once('=').ok_or(format!("{w}: not key=value"))?;
+        if k == "air" {
+            c.air_profile = match v {
+                "us76" => AirProfile::UsStandard1976,
+                "exp" => AirProfile::Exponential,
+                _ => return Err(format!("air={v}")),
+            };
+            continue;
+        }
         if k == "res" {
             c.resolution = match v {
                 "default" => TableResolution::default(),
@@ -71,7 +80,18 @@ fn parse_config(words: &[&str]) -> Result<AtmosphereConfig, String> {
             continue;
         }
         let x: f64 = v.parse().map_err(|_| format!("{w}: not a number"))?;
+        let r = &mut c.resolution;
         match k {
+            "tmu" => r.transmittance_mu = x as usize,
+            "talt" => r.transmittance_altitude = x as usize,
+            "tsteps" => r.transmittance_steps = x as usize,
+            "msmu" => r.multiple_scattering_mu = x as usize,
+            "msalt" => r.multiple_scattering_altitude = x as usize,
+            "msdir" => r.multiple_scattering_directions = x as usize,
+            "mssteps" => r.multiple_scattering_steps = x as usize,
+            "saz" => r.sky_azimuth = x as usize,
+            "sel" => r.sky_elevation = x as usize,
+            "ssteps" => r.sky_steps = x as usize,
             "tau550" => c.aerosol.optical_depth_550 = x,
             "alpha" => c.aerosol.angstrom_exponent = x,
             "ssa" => c.aerosol.single_scattering_albedo = x,
@@ -141,7 +161,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 writeln!(out, "turbidity {}", (beta + 0.04586) / 0.04608)?;
             }
             Some("etr") => {
-                let e = heliodon_atmosphere::solar_spectrum::astm_g173()?.extraterrestrial_on_grid();
+                let e =
+                    heliodon_atmosphere::solar_spectrum::astm_g173()?.extraterrestrial_on_grid();
                 let text: Vec<String> = e.iter().map(|x| format!("{x:.6e}")).collect();
                 writeln!(out, "etr {}", text.join(" "))?;
             }

@@ -114,18 +114,20 @@ fn twilight_illuminance_against_spitschan() {
             .map(|r| r[6])
             .unwrap()
     };
-    for (elevation, max_ratio) in [(0.0, 2.3), (-2.0, 3.1), (-4.0, 4.1), (-6.0, 5.0)] {
+    for elevation in [0.0, -2.0, -4.0, -6.0] {
         let sky = atmosphere.sky_view(direction(elevation, 270.0)).unwrap();
         let diffuse = heliodon_atmosphere::spectral::spectrum_to_xyz_weighted(
             &sky.diffuse_horizontal_spectral_irradiance(16),
         )[1] * 683.0;
         let direct = sky.sun_xyz_irradiance().y * sky.sun_direction().y.max(0.0);
         let ratio = (diffuse + direct) / measured(elevation);
-        // Issue 12's target is within 1.5×. Measured before the twilight fix: ×1.99, ×2.74,
-        // ×3.67, ×4.48 (validate.py, default tables; here ×1.99, ×2.74, ×3.68, ×4.50); the
-        // bounds are those with a margin.
+        // Issue 12's target is within 1.5×. With the exponential air profile: ×1.99, ×2.74,
+        // ×3.67, ×4.48 (validate.py, default tables), the air at 20–50 km 1.3–3× too dense.
+        // With the US Standard Atmosphere: ×1.80, ×2.07, ×1.89, ×1.70 — flat from +4° (×1.80)
+        // to −8°, and 2.7 lx at −6° within the AMS Glossary's clear-sky 2–3.5 lx; the bound
+        // is that with a margin, short of the target.
         assert!(
-            ratio > 1.0 / 1.5 && ratio < max_ratio,
+            ratio > 1.0 / 1.5 && ratio < 2.3,
             "{elevation}°: ratio {ratio}"
         );
     }

@@ -5,7 +5,7 @@
 //!
 //! | constituent | coefficient at reference | profile |
 //! | --- | --- | --- |
-//! | air molecules ([`rayleigh`]) | `β_R = σ(λ) N_s` at sea level, scattering only | `exp(−h/H_R)` |
+//! | air molecules ([`rayleigh`]) | `β_R = σ(λ) N_s` at sea level, scattering only | US Standard Atmosphere 1976, or `exp(−h/H_R)` |
 //! | aerosols ([`mie`]) | `β_M,ext = τ(λ) / H_M` at sea level, scattering `ω β_M,ext` | `exp(−h/H_M)` |
 //! | ozone ([`ozone`]) | `β_O = k_o l / 15 km` at 25 km, absorption only | tent 10–40 km |
 
@@ -13,7 +13,7 @@ pub mod mie;
 pub mod ozone;
 pub mod rayleigh;
 
-use crate::config::AtmosphereConfig;
+use crate::config::{AirProfile, AtmosphereConfig};
 use crate::error::AtmosphereError;
 use crate::spectral::{wavelength_nm, Spectrum, WAVELENGTH_COUNT};
 
@@ -28,6 +28,7 @@ pub(crate) struct Medium {
     pub mie_extinction: Spectrum,
     /// Ozone absorption coefficient at the layer's peak, m⁻¹.
     pub ozone_absorption: Spectrum,
+    air_profile: AirProfile,
     rayleigh_scale_height_m: f64,
     mie_scale_height_m: f64,
 }
@@ -52,6 +53,7 @@ impl Medium {
             mie_scattering: mie_extinction.map(|e| e * a.single_scattering_albedo),
             mie_extinction,
             ozone_absorption,
+            air_profile: config.air_profile,
             rayleigh_scale_height_m: config.rayleigh_scale_height_m,
             mie_scale_height_m: a.scale_height_m,
         })
@@ -61,8 +63,12 @@ impl Medium {
     #[inline]
     pub fn densities(&self, altitude_m: f64) -> [f64; 3] {
         let h = altitude_m.max(0.0);
+        let air = match self.air_profile {
+            AirProfile::UsStandard1976 => rayleigh::us_standard_1976_relative_density(h),
+            AirProfile::Exponential => (-h / self.rayleigh_scale_height_m).exp(),
+        };
         [
-            (-h / self.rayleigh_scale_height_m).exp(),
+            air,
             (-h / self.mie_scale_height_m).exp(),
             ozone::relative_density(h),
         ]

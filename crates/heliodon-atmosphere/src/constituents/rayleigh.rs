@@ -62,6 +62,55 @@ pub fn cross_section_m2(wavelength_nm: f64) -> f64 {
         * king_factor(wavelength_nm)
 }
 
+/// Layers of the US Standard Atmosphere 1976 (NOAA/NASA/USAF, Table 4; geopotential base
+/// altitude km, base temperature K, lapse rate K/km), up to 84.852 km (86 km geometric).
+const US76_LAYERS: [(f64, f64, f64); 7] = [
+    (0.0, 288.15, -6.5),
+    (11.0, 216.65, 0.0),
+    (20.0, 216.65, 1.0),
+    (32.0, 228.65, 2.8),
+    (47.0, 270.65, 0.0),
+    (51.0, 270.65, -2.8),
+    (71.0, 214.65, -2.0),
+];
+
+/// `g₀ M₀ / R*` of the US Standard Atmosphere 1976, K per km of geopotential altitude
+/// (9.806 65 × 28.964 4 / 8.314 32).
+const US76_HYDROSTATIC_K_PER_KM: f64 = 9.806_65 * 28.964_4 / 8.314_32;
+
+/// Effective Earth radius of the US Standard Atmosphere 1976's geopotential altitude, km.
+const US76_EARTH_RADIUS_KM: f64 = 6356.766;
+
+/// Air density relative to sea level in the US Standard Atmosphere 1976 at the geometric
+/// `altitude_m` (≥ 0): `ρ/ρ₀ = (P/P₀)(T₀/T)` with, in each layer of lapse rate `L` from
+/// `(H_b, T_b, P_b)`, `P = P_b (T_b/T)^{g₀M₀/(R*L)}` or, isothermal, `P = P_b e^{−g₀M₀(H−H_b)/(R*T_b)}`
+/// (US76 eq. 33a, 33b), `H` the geopotential altitude (eq. 18). Above 86 km the last layer's
+/// isothermal fall goes on (the densities there are below 10⁻⁵).
+///
+/// The exponential profile with the sea-level scale height puts 1.3× too much air at 20 km,
+/// 2.3× at 35 km and 3.2× at 50 km — the air that lights the twilight sky.
+pub fn us_standard_1976_relative_density(altitude_m: f64) -> f64 {
+    let z = altitude_m.max(0.0) * 1e-3;
+    let h = US76_EARTH_RADIUS_KM * z / (US76_EARTH_RADIUS_KM + z);
+    let t0 = US76_LAYERS[0].1;
+    let mut ln_p = 0.0; // ln(P/P₀) at the current layer's base
+    for (k, &(hb, tb, lapse)) in US76_LAYERS.iter().enumerate() {
+        let top = US76_LAYERS.get(k + 1).map_or(f64::INFINITY, |l| l.0);
+        let hh = h.min(top) - hb;
+        let t = tb + lapse * hh;
+        let d_ln_p = if lapse == 0.0 {
+            -US76_HYDROSTATIC_K_PER_KM * hh / tb
+        } else {
+            US76_HYDROSTATIC_K_PER_KM / lapse * (tb / t).ln()
+        };
+        if h <= top {
+            return (ln_p + d_ln_p).exp() * t0 / t;
+        }
+        ln_p += d_ln_p;
+    }
+    unreachable!("the last layer has no top")
+}
+
 /// Rayleigh phase function `p(θ) = 3/(16π) (1 + cos²θ)` (sr⁻¹, normalised over the sphere),
 /// for the cosine of the scattering angle (Bruneton 2017, *A Qualitative and Quantitative
 /// Evaluation of 8 Clear Sky Models*, §2 / Chandrasekhar 1960, without the small
@@ -115,6 +164,34 @@ mod tests {
         // Steeper than the lecture's λ⁻⁴ because n − 1 and F grow towards the blue.
         let ratio = cross_section_m2(400.0) / cross_section_m2(800.0);
         assert!(ratio > 16.0 && ratio < 18.0, "{ratio}");
+    }
+
+    #[test]
+    fn us_standard_atmosphere_densities() {
+        // US Standard Atmosphere 1976, Table I (geometric altitude, ρ/ρ₀ with ρ₀ = 1.2250
+        // kg/m³): 5 km 0.601 17, 11 km 0.297 80, 20 km 7.2580 × 10⁻², 32 km 1.1087 × 10⁻²,
+        // 50 km 8.3765 × 10⁻⁴, 80 km 1.5068 × 10⁻⁵ (measured: within 0.2 %).
+        for (z_km, table) in [
+            (5.0, 0.601_17),
+            (11.0, 0.297_80),
+            (20.0, 7.2580e-2),
+            (32.0, 1.1087e-2),
+            (50.0, 8.3765e-4),
+            (80.0, 1.5068e-5),
+        ] {
+            let d = us_standard_1976_relative_density(z_km * 1000.0);
+            assert!((d / table - 1.0).abs() < 3e-3, "{z_km} km: {d} vs {table}");
+        }
+        assert_eq!(us_standard_1976_relative_density(0.0), 1.0);
+        // The column: N_s × 8.44 km, as the isothermal scale height that gives Bucholtz's
+        // optical depths (midpoint rule, 10 m).
+        let column: f64 = (0..10_000)
+            .map(|i| us_standard_1976_relative_density(10.0 * i as f64 + 5.0) * 10.0)
+            .sum();
+        assert!(
+            (column / DEFAULT_SCALE_HEIGHT_M - 1.0).abs() < 0.005,
+            "{column}"
+        );
     }
 
     #[test]

@@ -23,6 +23,9 @@ pub(crate) struct Inner {
     pub planet: Planet,
     pub medium: Medium,
     pub transmittance: TransmittanceLut,
+    /// Transmittance of the δ-scaled medium ([`crate::MultipleScattering::Similarity`]):
+    /// the sunlight that lights the air, the sun's forward-scattered aureole included.
+    pub delta_transmittance: Option<TransmittanceLut>,
     pub multiple_scattering: MultipleScatteringLut,
     pub solar: &'static SolarSpectrum,
     pub solar_on_grid: Spectrum,
@@ -64,16 +67,17 @@ impl Atmosphere {
         };
         let medium = Medium::new(config)?;
         let solar = astm_g173()?;
+        let delta = delta_transmittance(config, &planet, &medium);
         let cache = cache_dir.map(TablesCache::new);
         let (tables, cache_outcome) = match &cache {
             None => (
-                build_tables(config, &planet, &medium),
+                build_tables(config, &planet, &medium, delta.as_ref()),
                 CacheOutcome::Disabled,
             ),
             Some(cache) => match cache.load(config) {
                 Ok(Some(tables)) => (tables, CacheOutcome::Loaded),
                 loaded => {
-                    let tables = build_tables(config, &planet, &medium);
+                    let tables = build_tables(config, &planet, &medium, delta.as_ref());
                     let write_error = cache.store(config, &tables).err().map(|e| e.to_string());
                     (
                         tables,
@@ -91,6 +95,7 @@ impl Atmosphere {
                 planet,
                 medium,
                 transmittance: tables.transmittance,
+                delta_transmittance: delta,
                 multiple_scattering: tables.multiple_scattering,
                 solar,
                 solar_on_grid: solar.extraterrestrial_on_grid(),
@@ -158,7 +163,31 @@ impl Atmosphere {
     }
 }
 
-fn build_tables(config: &AtmosphereConfig, planet: &Planet, medium: &Medium) -> Tables {
+/// The transmittance table of the δ-scaled medium, `None` without the similarity
+/// approximation. Not cached: it costs a transmittance table (a few per cent of the build).
+fn delta_transmittance(
+    config: &AtmosphereConfig,
+    planet: &Planet,
+    medium: &Medium,
+) -> Option<TransmittanceLut> {
+    let r = &config.resolution;
+    medium.delta_scaled().map(|delta| {
+        TransmittanceLut::build(
+            planet,
+            &delta,
+            r.transmittance_mu,
+            r.transmittance_altitude,
+            r.transmittance_steps,
+        )
+    })
+}
+
+fn build_tables(
+    config: &AtmosphereConfig,
+    planet: &Planet,
+    medium: &Medium,
+    delta_transmittance: Option<&TransmittanceLut>,
+) -> Tables {
     let r = &config.resolution;
     let transmittance = TransmittanceLut::build(
         planet,
@@ -170,7 +199,7 @@ fn build_tables(config: &AtmosphereConfig, planet: &Planet, medium: &Medium) -> 
     let scene = Scene {
         planet,
         medium,
-        transmittance: &transmittance,
+        transmittance: delta_transmittance.unwrap_or(&transmittance),
         ground_albedo: config.ground_albedo,
         sun_radius_rad: config.sun_angular_radius_rad,
     };

@@ -109,6 +109,7 @@ impl TablesCache {
             .f64(config.ground_radius_m)
             .f64(config.top_radius_m)
             .usize(config.air_profile as usize)
+            .usize(config.multiple_scattering as usize)
             .f64(config.rayleigh_scale_height_m)
             .f64(a.optical_depth_550)
             .f64(a.angstrom_exponent)

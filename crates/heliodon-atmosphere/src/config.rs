@@ -5,6 +5,7 @@
 //! | `ground_radius_m` | m | > 0 | 6 360 000 | Bruneton 2017 §4, Hillaire 2020 |
 //! | `top_radius_m` | m | > ground | 6 460 000 (100 km atmosphere) | Hillaire 2020 (Bruneton: 6 420 km) |
 //! | `observer_altitude_m` | m | 0 ≤ h < top − ground | 0 | |
+//! | `multiple_scattering` | | | [`MultipleScattering::Similarity`] | δ-scaling, Joseph et al. 1976 |
 //! | `air_profile` | | | [`AirProfile::UsStandard1976`] | US Standard Atmosphere 1976 |
 //! | `rayleigh_scale_height_m` | m | 1000..=20 000 | 8434.5 | [`crate::constituents::rayleigh`] (only with [`AirProfile::Exponential`]) |
 //! | `aerosol` | | | [`AerosolConfig`] | |
@@ -29,6 +30,21 @@ pub enum AirProfile {
     UsStandard1976,
     /// `exp(−h / rayleigh_scale_height_m)` (Bruneton 2017, Hillaire 2020).
     Exponential,
+}
+
+/// How the orders of scattering above the first treat the aerosols' forward peak.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum MultipleScattering {
+    /// The similarity (δ-isotropic) approximation: the fraction `f = ⟨cos θ⟩` of each aerosol
+    /// scattering that goes forward is counted as unscattered (`σ_s → σ_s(1 − f)`,
+    /// `σ_t → σ_t − f σ_s`; van de Hulst 1974 / Joseph, Wiscombe & Weinman 1976's δ-scaling)
+    /// and the rest isotropic. Against DISORT it removes most of the isotropic approximation's
+    /// error with forward aerosol (docs/validation.md).
+    #[default]
+    Similarity,
+    /// Hillaire 2020 §5.5: every order above the first isotropic with the full coefficients,
+    /// which sends forward-scattered aerosol light sideways (too bright 40–120° from the sun).
+    Isotropic,
 }
 
 /// Aerosol parameters ([`crate::constituents::mie`]).
@@ -210,6 +226,8 @@ pub struct AtmosphereConfig {
     pub observer_altitude_m: f64,
     /// Vertical profile of the air density.
     pub air_profile: AirProfile,
+    /// Treatment of the aerosols in the multiple scattering.
+    pub multiple_scattering: MultipleScattering,
     /// Scale height of the air density, m, with [`AirProfile::Exponential`].
     pub rayleigh_scale_height_m: f64,
     /// Aerosols.
@@ -231,6 +249,7 @@ impl Default for AtmosphereConfig {
             top_radius_m: 6_460_000.0,
             observer_altitude_m: 0.0,
             air_profile: AirProfile::default(),
+            multiple_scattering: MultipleScattering::default(),
             rayleigh_scale_height_m: rayleigh::DEFAULT_SCALE_HEIGHT_M,
             aerosol: AerosolConfig::default(),
             ozone_column_du: 300.0,

@@ -75,7 +75,9 @@ mod transmittance;
 
 pub use atmosphere::Atmosphere;
 pub use cache::{CacheOutcome, TablesCache};
-pub use config::{AerosolConfig, AirProfile, AtmosphereConfig, TableResolution};
+pub use config::{
+    AerosolConfig, AirProfile, AtmosphereConfig, MultipleScattering, TableResolution,
+};
 pub use error::AtmosphereError;
 pub use sky_view::SkyView;
 pub use spectral::{Spectrum, WAVELENGTH_COUNT};

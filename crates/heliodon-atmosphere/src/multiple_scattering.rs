@@ -212,8 +212,8 @@ fn psi_ms(scene: &Scene, dirs: &[DVec3], steps: usize, altitude: f64, mu_s: f64)
                     .transmittance
                     .sunlight(p, r, pos.dot(sun) / r, scene.sun_radius_rad);
             for l in 0..WAVELENGTH_COUNT {
-                let ext = m.extinction(l, d);
-                let scat = m.rayleigh_scattering[l] * d[0] + m.mie_scattering[l] * d[1];
+                let ext = m.ms_extinction(l, d);
+                let scat = m.ms_scattering(l, d);
                 let seg = (-ext * dt).exp();
                 let w = throughput[l] * step_integral(ext, dt, seg) * scat;
                 l2[l] += w * sunlight[l] * isotropic;

@@ -117,6 +117,10 @@ impl SkyView {
         let scene = a.scene();
         let m = &a.medium;
         let e_ext = a.solar_on_grid;
+        let lit_by = a
+            .delta_transmittance
+            .as_ref()
+            .unwrap_or(scene.transmittance);
         let mut spectral = vec![0.0f32; width * height * TEXEL_SPECTRAL];
         spectral
             .par_chunks_mut(TEXEL_SPECTRAL)
@@ -129,6 +133,11 @@ impl SkyView {
                 let dir = DVec3::new(e.cos() * dphi.cos(), e.sin(), e.cos() * dphi.sin());
                 let (length, hits_ground) = p.ray_length(r0, dir.y);
                 let mut sums = [[0.0f64; WAVELENGTH_COUNT]; TERMS];
+                // With the similarity approximation (MultipleScattering::Similarity) the
+                // light scattered towards the eye keeps what aerosols scatter forward on
+                // the way, and the air is lit by the δ-scaled sunlight (the sun with its
+                // forward-scattered aureole); the first scattering keeps the exact phase
+                // functions — the TMS correction of Nakajima & Tanaka 1988.
                 let mut throughput = [1.0f64; WAVELENGTH_COUNT];
                 let mut t_prev = 0.0;
                 for k in 0..steps {
@@ -140,32 +149,25 @@ impl SkyView {
                     let altitude = r - p.ground_radius_m;
                     let d = m.densities(altitude);
                     let mu_p = pos.dot(sun_local) / r;
-                    let sunlight =
-                        scene
-                            .transmittance
-                            .sunlight(p, r, mu_p, c.sun_angular_radius_rad);
+                    let sunlight = lit_by.sunlight(p, r, mu_p, c.sun_angular_radius_rad);
                     let psi = a.multiple_scattering.sample(p, altitude, mu_p);
                     for w in 0..WAVELENGTH_COUNT {
-                        let ext = m.extinction(w, d);
+                        let ext = m.ms_extinction(w, d);
                         let seg = (-ext * dt).exp();
                         let weight = throughput[w] * step_integral(ext, dt, seg);
                         let s_r = m.rayleigh_scattering[w] * d[0];
                         let s_m = m.mie_scattering[w] * d[1];
                         sums[0][w] += weight * s_r * sunlight[w];
                         sums[1][w] += weight * s_m * sunlight[w];
-                        sums[2][w] += weight * (s_r + s_m) * psi[w];
+                        sums[2][w] += weight * m.ms_scattering(w, d) * psi[w];
                         throughput[w] *= seg;
                     }
                 }
                 if hits_ground {
                     let pos = origin + dir * length;
                     let mu_g = pos.normalize().dot(sun_local);
-                    let sunlight = scene.transmittance.sunlight(
-                        p,
-                        p.ground_radius_m,
-                        mu_g,
-                        c.sun_angular_radius_rad,
-                    );
+                    let sunlight =
+                        lit_by.sunlight(p, p.ground_radius_m, mu_g, c.sun_angular_radius_rad);
                     let lambert = c.ground_albedo / PI * mu_g.max(0.0);
                     for w in 0..WAVELENGTH_COUNT {
                         sums[2][w] += throughput[w] * lambert * sunlight[w];
@@ -556,8 +558,12 @@ pub(crate) mod validation {
         // G173 global on a 37° tilt facing the sun: direct × cos(48.19° − 37°) + sky diffuse
         // on the tilted plane + ground reflection ρ GHI (1 − cos β)/2 (isotropic ground,
         // Liu & Jordan 1963), GHI = direct × cos z + diffuse horizontal (hemisphere integral
-        // of the sky radiance). Model / G173 with the coarse test tables: 1.037 (400 nm),
-        // 1.064 (500), 1.051 (600), 1.055 (700, no water vapour here). The excess is in the
+        // of the sky radiance). Model / G173 with the coarse test tables: 1.057 (400 nm),
+        // 1.077 (500), 1.058 (600), 1.059 (700, no water vapour here); with the isotropic
+        // multiple scattering of Hillaire 2020 (MultipleScattering::Isotropic) 1.037, 1.064,
+        // 1.051, 1.055 — the similarity approximation lights the air with the δ-scaled sun,
+        // whose forward-scattered light it puts on the sun (DISORT: ×1.05–1.11 within 10° of
+        // the sun at τ₅₅₀ = 0.1, docs/validation.md). The excess is in the
         // diffuse part (≈ 0.31 vs G173's ≈ 0.23 W·m⁻²·nm⁻¹ on the tilt at 500 nm): SMARTS's
         // rural aerosol scatters less forward than Cornette–Shanks with g = 0.8.
         let sky = g173_sky();
@@ -590,7 +596,7 @@ pub(crate) mod validation {
             let model = dni * (z - beta).cos() + tilted[i] + 0.2 * ghi * (1.0 - beta.cos()) / 2.0;
             let reference = g.global_tilt(l);
             assert!(
-                (model / reference - 1.0).abs() < 0.07,
+                (model / reference - 1.0).abs() < 0.09,
                 "{l} nm: {model} vs {reference}"
             );
             // Diffuse share of the horizontal irradiance falls from blue to red.

@@ -5,7 +5,7 @@
 //! model NAME T ALB    use the analytic model NAME (preetham, hosek) at turbidity T and
 //!                     ground albedo ALB instead of the atmosphere (only `sun` and `dir`)
 //! atm key=value ...   configure (tau550, alpha, ssa, g, ozone_du, albedo, altitude_m,
-//!                     air=us76|exp, res=default|coarse, and the table sizes tmu talt tsteps msmu
+//!                     air=us76|exp, ms=similarity|isotropic, res=default|coarse, and the table sizes tmu talt tsteps msmu
 //!                     msalt msdir mssteps saz sel ssteps); answers "atm <build seconds>"
 //! sun ELEV AZ         build the sky view for the sun at elevation ELEV and azimuth AZ
 //!                     (degrees, clockwise from North); answers "sun <build seconds>"
@@ -31,7 +31,9 @@ use std::time::Instant;
 
 use glam::DVec3;
 use heliodon_atmosphere::spectral::{wavelength_nm, WAVELENGTH_COUNT};
-use heliodon_atmosphere::{AirProfile, Atmosphere, AtmosphereConfig, SkyView, TableResolution};
+use heliodon_atmosphere::{
+    AirProfile, Atmosphere, AtmosphereConfig, MultipleScattering, SkyView, TableResolution,
+};
 use heliodon_color::cie1931_2deg;
 use heliodon_sky::{SkyModel, SkyModelKind, SkyParams};
 
@@ -68,6 +70,14 @@ fn parse_config(words: &[&str]) -> Result<AtmosphereConfig, String> {
                 "us76" => AirProfile::UsStandard1976,
                 "exp" => AirProfile::Exponential,
                 _ => return Err(format!("air={v}")),
+            };
+            continue;
+        }
+        if k == "ms" {
+            c.multiple_scattering = match v {
+                "similarity" => MultipleScattering::Similarity,
+                "isotropic" => MultipleScattering::Isotropic,
+                _ => return Err(format!("ms={v}")),
             };
             continue;
         }

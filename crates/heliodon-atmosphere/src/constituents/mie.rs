@@ -39,6 +39,13 @@ pub fn cornette_shanks_phase(cos_theta: f64, g: f64) -> f64 {
     3.0 / (8.0 * PI) * (1.0 - g2) * (1.0 + cos_theta * cos_theta) / ((2.0 + g2) * d * d.sqrt())
 }
 
+/// Mean cosine `⟨cos θ⟩ = 3g(4 + g²) / (5(2 + g²))` of the Cornette–Shanks phase function
+/// with parameter `g` (the integral of eq. 4 against cos θ; 1.2 g for small g, 0.844 for
+/// g = 0.8).
+pub fn cornette_shanks_mean_cosine(g: f64) -> f64 {
+    3.0 * g * (4.0 + g * g) / (5.0 * (2.0 + g * g))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -56,6 +63,22 @@ mod tests {
                 * 2.0
                 * PI;
             assert!((integral - 1.0).abs() < 1e-3, "g = {g}: {integral}");
+        }
+        // Mean cosine by the same midpoint rule.
+        for g in [0.3, 0.8] {
+            let n = 20_000;
+            let mean: f64 = (0..n)
+                .map(|i| {
+                    let mu = -1.0 + (i as f64 + 0.5) * 2.0 / n as f64;
+                    mu * cornette_shanks_phase(mu, g) * 2.0 / n as f64
+                })
+                .sum::<f64>()
+                * 2.0
+                * PI;
+            assert!(
+                (mean - cornette_shanks_mean_cosine(g)).abs() < 1e-3,
+                "{g}: {mean}"
+            );
         }
         // g = 0 is the Rayleigh phase function 3/(16π)(1 + cos²θ).
         assert!((cornette_shanks_phase(0.3, 0.0) - 3.0 / (16.0 * PI) * 1.09).abs() < 1e-12);

@@ -13,7 +13,7 @@ pub mod mie;
 pub mod ozone;
 pub mod rayleigh;
 
-use crate::config::{AirProfile, AtmosphereConfig};
+use crate::config::{AirProfile, AtmosphereConfig, MultipleScattering};
 use crate::error::AtmosphereError;
 use crate::spectral::{wavelength_nm, Spectrum, WAVELENGTH_COUNT};
 
@@ -28,6 +28,9 @@ pub(crate) struct Medium {
     pub mie_extinction: Spectrum,
     /// Ozone absorption coefficient at the layer's peak, m⁻¹.
     pub ozone_absorption: Spectrum,
+    /// Fraction of each aerosol scattering that the multiple scattering counts as
+    /// unscattered ([`MultipleScattering::Similarity`]: the mean cosine of the phase function).
+    pub ms_forward_fraction: f64,
     air_profile: AirProfile,
     rayleigh_scale_height_m: f64,
     mie_scale_height_m: f64,
@@ -53,6 +56,10 @@ impl Medium {
             mie_scattering: mie_extinction.map(|e| e * a.single_scattering_albedo),
             mie_extinction,
             ozone_absorption,
+            ms_forward_fraction: match config.multiple_scattering {
+                MultipleScattering::Similarity => mie::cornette_shanks_mean_cosine(a.asymmetry),
+                MultipleScattering::Isotropic => 0.0,
+            },
             air_profile: config.air_profile,
             rayleigh_scale_height_m: config.rayleigh_scale_height_m,
             mie_scale_height_m: a.scale_height_m,
@@ -80,6 +87,35 @@ impl Medium {
         self.rayleigh_scattering[i] * d[0]
             + self.mie_extinction[i] * d[1]
             + self.ozone_absorption[i] * d[2]
+    }
+
+    /// Scattering coefficient (m⁻¹) that the orders above the first see: the aerosols'
+    /// forward fraction removed ([`MultipleScattering`]).
+    #[inline]
+    pub fn ms_scattering(&self, i: usize, d: [f64; 3]) -> f64 {
+        self.rayleigh_scattering[i] * d[0]
+            + (1.0 - self.ms_forward_fraction) * self.mie_scattering[i] * d[1]
+    }
+
+    /// Extinction coefficient (m⁻¹) of diffuse light in the orders above the first.
+    #[inline]
+    pub fn ms_extinction(&self, i: usize, d: [f64; 3]) -> f64 {
+        self.extinction(i, d) - self.ms_forward_fraction * self.mie_scattering[i] * d[1]
+    }
+
+    /// The δ-scaled medium (forward fraction moved from the aerosol extinction into the
+    /// transmitted light) whose transmittance is the sunlight the multiple scattering sees;
+    /// `None` without forward fraction.
+    pub fn delta_scaled(&self) -> Option<Self> {
+        let f = self.ms_forward_fraction;
+        (f > 0.0).then(|| Medium {
+            mie_extinction: std::array::from_fn(|i| {
+                self.mie_extinction[i] - f * self.mie_scattering[i]
+            }),
+            mie_scattering: self.mie_scattering.map(|s| (1.0 - f) * s),
+            ms_forward_fraction: 0.0,
+            ..self.clone()
+        })
     }
 
     /// Spectral optical depth of a path with the column integrals `c` (m) of the three

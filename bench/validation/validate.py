@@ -348,8 +348,9 @@ def disort_compare(h, tau550, extra, sun_elevs=(30.0, 60.0)):
     if phase[1] == "cs":
         aer_phase = cornette_shanks(float(phase[2]))
     else:
-        table = np.array([float(v) for v in phase[2:]]).reshape(-1, 2)
-        aer_phase = lambda mu: np.interp(mu, table[:, 0], table[:, 1])
+        w, g1, g2 = (float(v) for v in phase[2:5])
+        hg = lambda mu, g: (1 - g * g) / (1 + g * g - 2 * g * mu) ** 1.5
+        aer_phase = lambda mu: w * hg(mu, g1) + (1 - w) * hg(mu, g2)
     moments = legendre_moments(aer_phase, 128)
     elevs = [10, 20, 30, 40, 50, 60, 70, 85]
     azs = [0, 15, 30, 45, 70, 90, 120, 150, 180]

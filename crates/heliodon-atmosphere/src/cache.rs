@@ -116,6 +116,7 @@ impl TablesCache {
             .f64(a.single_scattering_albedo)
             .f64(a.scale_height_m)
             .f64(a.asymmetry)
+            .bytes(format!("{:?}", a.phase).as_bytes())
             .f64(config.ozone_column_du)
             .f64(config.ground_albedo)
             .f64(config.sun_angular_radius_rad)

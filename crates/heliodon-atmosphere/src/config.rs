@@ -16,6 +16,7 @@
 //! The top of the atmosphere is at 100 km rather than Bruneton's 60 km so that the
 //! upper-atmosphere scattering that lights the sky in deep twilight is kept.
 
+use crate::constituents::mie::{AerosolPhase, AerosolType};
 use crate::constituents::{mie, rayleigh};
 use crate::error::AtmosphereError;
 
@@ -60,6 +61,9 @@ pub struct AerosolConfig {
     pub scale_height_m: f64,
     /// Asymmetry parameter g of the Cornette–Shanks phase function (−0.99..=0.99).
     pub asymmetry: f64,
+    /// The phase function: Cornette–Shanks with `asymmetry` (the default) or a standard
+    /// type's Mie fit ([`Self::of_type`]).
+    pub phase: AerosolPhase,
 }
 
 impl Default for AerosolConfig {
@@ -70,11 +74,26 @@ impl Default for AerosolConfig {
             single_scattering_albedo: 0.9,
             scale_height_m: 1200.0,
             asymmetry: 0.8,
+            phase: AerosolPhase::CornetteShanks,
         }
     }
 }
 
 impl AerosolConfig {
+    /// The aerosols of the OPAC standard `kind` ([`AerosolType::optics`]: its ω and phase
+    /// function) with the optical depth `optical_depth_550` and Ångström exponent
+    /// `angstrom_exponent` (a measured one, or the type's own from [`AerosolType::optics`]).
+    pub fn of_type(kind: AerosolType, optical_depth_550: f64, angstrom_exponent: f64) -> Self {
+        let (ssa, _, phase) = kind.optics();
+        AerosolConfig {
+            optical_depth_550,
+            angstrom_exponent,
+            single_scattering_albedo: ssa,
+            phase,
+            ..AerosolConfig::default()
+        }
+    }
+
     /// The default aerosols with the optical depth of a Linke-style turbidity `T` in
     /// [1, 20] ([`mie::optical_depth_550_from_turbidity`], Preetham et al. 1999) and
     /// Preetham's α = 1.3.
@@ -363,6 +382,28 @@ impl AtmosphereConfig {
             0.99,
             "-0.99..=0.99",
         )?;
+        if let AerosolPhase::DoubleHenyeyGreenstein {
+            weight,
+            g_forward,
+            g_backward,
+        } = a.phase
+        {
+            check("aerosol.phase weight", weight, 0.0, 1.0, "0..=1")?;
+            check(
+                "aerosol.phase g_forward",
+                g_forward,
+                -0.99,
+                0.99,
+                "-0.99..=0.99",
+            )?;
+            check(
+                "aerosol.phase g_backward",
+                g_backward,
+                -0.99,
+                0.99,
+                "-0.99..=0.99",
+            )?;
+        }
         check(
             "ozone_column_du",
             self.ozone_column_du,

@@ -78,6 +78,7 @@ pub use cache::{CacheOutcome, TablesCache};
 pub use config::{
     AerosolConfig, AirProfile, AtmosphereConfig, MultipleScattering, TableResolution,
 };
+pub use constituents::mie::{AerosolPhase, AerosolType};
 pub use error::AtmosphereError;
 pub use sky_view::SkyView;
 pub use spectral::{Spectrum, WAVELENGTH_COUNT};

@@ -60,6 +60,7 @@ pub struct SkyView {
     xyz: Vec<f32>,
     sun_transmittance: Spectrum,
     mie_asymmetry: f64,
+    mie_phase: mie::AerosolPhase,
 }
 
 /// Elevation (rad) of the cell-centre coordinate `v`, see the module documentation.
@@ -208,6 +209,7 @@ impl SkyView {
                 .transmittance
                 .sunlight(p, r0, mu_s, c.sun_angular_radius_rad),
             mie_asymmetry: c.aerosol.asymmetry,
+            mie_phase: c.aerosol.phase,
         })
     }
 
@@ -254,7 +256,7 @@ impl SkyView {
             [(1.0 - s) * (1.0 - t), s * (1.0 - t), (1.0 - s) * t, s * t],
             [
                 rayleigh::phase(cos_theta),
-                mie::cornette_shanks_phase(cos_theta, self.mie_asymmetry),
+                self.mie_phase.eval(cos_theta, self.mie_asymmetry),
                 1.0,
             ],
         ))

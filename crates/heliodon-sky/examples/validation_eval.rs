@@ -5,6 +5,7 @@
 //! model NAME T ALB    use the analytic model NAME (preetham, hosek) at turbidity T and
 //!                     ground albedo ALB instead of the atmosphere (only `sun` and `dir`)
 //! atm key=value ...   configure (tau550, alpha, ssa, g, ozone_du, albedo, altitude_m,
+//!                     aerosol=continental|urban|maritime|desert (ω and phase),
 //!                     air=us76|exp, ms=similarity|isotropic, res=default|coarse, and the table sizes tmu talt tsteps msmu
 //!                     msalt msdir mssteps saz sel ssteps); answers "atm <build seconds>"
 //! sun ELEV AZ         build the sky view for the sun at elevation ELEV and azimuth AZ
@@ -18,8 +19,8 @@
 //! tau                 answers "tau" and 3 × 48 vertical optical depths (Rayleigh, aerosol
 //!                     extinction, ozone) of the configured atmosphere
 //! etr                 answers "etr" and the 48 extraterrestrial irradiances of the grid
-//! phase               answers "phase ω cs g": the aerosol single-scattering albedo and
-//!                     phase function (Cornette–Shanks asymmetry g) of the atmosphere
+//! phase               answers "phase ω cs g" or "phase ω dhg w g1 g2": the aerosol
+//!                     single-scattering albedo and phase function of the atmosphere
 //! turbidity TAU ALPHA answers "turbidity T": Preetham's turbidity of that aerosol
 //! speed N             answers "speed <evaluations per second>" of N luminance look-ups
 //! ```
@@ -32,7 +33,8 @@ use std::time::Instant;
 use glam::DVec3;
 use heliodon_atmosphere::spectral::{wavelength_nm, WAVELENGTH_COUNT};
 use heliodon_atmosphere::{
-    AirProfile, Atmosphere, AtmosphereConfig, MultipleScattering, SkyView, TableResolution,
+    AerosolPhase, AerosolType, AirProfile, Atmosphere, AtmosphereConfig, MultipleScattering,
+    SkyView, TableResolution,
 };
 use heliodon_color::cie1931_2deg;
 use heliodon_sky::{SkyModel, SkyModelKind, SkyParams};
@@ -71,6 +73,13 @@ fn parse_config(words: &[&str]) -> Result<AtmosphereConfig, String> {
                 "exp" => AirProfile::Exponential,
                 _ => return Err(format!("air={v}")),
             };
+            continue;
+        }
+        if k == "aerosol" {
+            let kind = AerosolType::from_name(v).ok_or(format!("aerosol={v}"))?;
+            let (ssa, _, phase) = kind.optics();
+            c.aerosol.single_scattering_albedo = ssa;
+            c.aerosol.phase = phase;
             continue;
         }
         if k == "ms" {
@@ -159,11 +168,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Some("phase") => {
                 let a = atmosphere.as_ref().ok_or("phase before atm")?;
                 let aerosol = &a.config().aerosol;
-                writeln!(
-                    out,
-                    "phase {} cs {}",
-                    aerosol.single_scattering_albedo, aerosol.asymmetry
-                )?;
+                match aerosol.phase {
+                    AerosolPhase::CornetteShanks => writeln!(
+                        out,
+                        "phase {} cs {}",
+                        aerosol.single_scattering_albedo, aerosol.asymmetry
+                    )?,
+                    AerosolPhase::DoubleHenyeyGreenstein {
+                        weight,
+                        g_forward,
+                        g_backward,
+                    } => writeln!(
+                        out,
+                        "phase {} dhg {weight} {g_forward} {g_backward}",
+                        aerosol.single_scattering_albedo
+                    )?,
+                }
             }
             Some("turbidity") => {
                 // Preetham 1999 App. A: β = 0.04608 T − 0.04586 at 1 µm, so from τ₅₅₀, α.

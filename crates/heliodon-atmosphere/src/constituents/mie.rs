@@ -39,6 +39,132 @@ pub fn cornette_shanks_phase(cos_theta: f64, g: f64) -> f64 {
     3.0 / (8.0 * PI) * (1.0 - g2) * (1.0 + cos_theta * cos_theta) / ((2.0 + g2) * d * d.sqrt())
 }
 
+/// Henyey–Greenstein phase function (sr⁻¹), `(1 − g²) / (4π (1 + g² − 2g cos θ)^{3/2})`
+/// (Henyey & Greenstein 1941, ApJ 93, 70).
+pub fn henyey_greenstein_phase(cos_theta: f64, g: f64) -> f64 {
+    let g2 = g * g;
+    let d = (1.0 + g2 - 2.0 * g * cos_theta).max(1e-12);
+    (1.0 - g2) / (4.0 * PI * d * d.sqrt())
+}
+
+/// The aerosol phase function.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AerosolPhase {
+    /// Cornette–Shanks with the parameter [`crate::AerosolConfig::asymmetry`].
+    CornetteShanks,
+    /// `w HG(g₁) + (1 − w) HG(g₂)`, fitted to a Mie phase function ([`AerosolType`]).
+    DoubleHenyeyGreenstein {
+        /// Weight `w` of the first lobe, 0..=1.
+        weight: f64,
+        /// Asymmetry `g₁` of the first (forward) lobe.
+        g_forward: f64,
+        /// Asymmetry `g₂` of the second (backward, negative) lobe.
+        g_backward: f64,
+    },
+}
+
+impl AerosolPhase {
+    /// Phase function (sr⁻¹) at the scattering-angle cosine, `asymmetry` for Cornette–Shanks.
+    #[inline]
+    pub fn eval(&self, cos_theta: f64, asymmetry: f64) -> f64 {
+        match *self {
+            AerosolPhase::CornetteShanks => cornette_shanks_phase(cos_theta, asymmetry),
+            AerosolPhase::DoubleHenyeyGreenstein {
+                weight,
+                g_forward,
+                g_backward,
+            } => {
+                weight * henyey_greenstein_phase(cos_theta, g_forward)
+                    + (1.0 - weight) * henyey_greenstein_phase(cos_theta, g_backward)
+            }
+        }
+    }
+
+    /// Mean cosine `⟨cos θ⟩` of the phase function (HG: g).
+    pub fn mean_cosine(&self, asymmetry: f64) -> f64 {
+        match *self {
+            AerosolPhase::CornetteShanks => cornette_shanks_mean_cosine(asymmetry),
+            AerosolPhase::DoubleHenyeyGreenstein {
+                weight,
+                g_forward,
+                g_backward,
+            } => weight * g_forward + (1.0 - weight) * g_backward,
+        }
+    }
+}
+
+/// The OPAC standard aerosol types (Hess, Koepke & Schult 1998, *Optical Properties of
+/// Aerosols and Clouds: The Software Package OPAC*, BAMS 79(5), Tables 1a and 4: lognormal
+/// components, dry, and their number densities per type), their Mie phase function at 550 nm
+/// fitted by a double Henyey–Greenstein (`bench/validation/aerosol_mie.py`, miepython).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum AerosolType {
+    /// Continental average (water-soluble, insoluble, soot).
+    Continental,
+    /// Urban (more soot: absorbing).
+    Urban,
+    /// Maritime clean (sea salt: large, non-absorbing).
+    Maritime,
+    /// Desert (mineral dust: large).
+    Desert,
+}
+
+impl AerosolType {
+    /// Every type, in the order of [`Self::name`]'s table.
+    pub const ALL: [AerosolType; 4] = [
+        AerosolType::Continental,
+        AerosolType::Urban,
+        AerosolType::Maritime,
+        AerosolType::Desert,
+    ];
+
+    /// The name (`continental`, `urban`, `maritime`, `desert`).
+    pub fn name(self) -> &'static str {
+        match self {
+            AerosolType::Continental => "continental",
+            AerosolType::Urban => "urban",
+            AerosolType::Maritime => "maritime",
+            AerosolType::Desert => "desert",
+        }
+    }
+
+    /// The type of a name (case-insensitive), `None` if unknown.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|t| t.name().eq_ignore_ascii_case(name))
+    }
+
+    /// `(ω, Ångström α between 450 and 650 nm, phase)` at 550 nm from aerosol_mie.py:
+    ///
+    /// | type | ω | α | w | g₁ | g₂ | ⟨cos θ⟩ Mie | ⟨cos θ⟩ fit |
+    /// | --- | --- | --- | --- | --- | --- | --- | --- |
+    /// | continental | 0.841 | 1.32 | 0.9699 | 0.6881 | −0.5220 | 0.623 | 0.652 |
+    /// | urban | 0.667 | 1.33 | 0.9563 | 0.6756 | −0.4539 | 0.597 | 0.626 |
+    /// | maritime | 0.992 | 0.27 | 0.9554 | 0.7631 | −0.6394 | 0.677 | 0.700 |
+    /// | desert | 0.879 | 0.10 | 0.9598 | 0.8200 | −0.6777 | 0.724 | 0.760 |
+    ///
+    /// The fits miss the Mie forward peak below a few degrees (the log error reaches 2 at
+    /// 0.5°; the sun's own disk is 0.27°), which is inside the sun's glare.
+    pub fn optics(self) -> (f64, f64, AerosolPhase) {
+        let (ssa, alpha, weight, g_forward, g_backward) = match self {
+            AerosolType::Continental => (0.841, 1.318, 0.9699, 0.6881, -0.5220),
+            AerosolType::Urban => (0.667, 1.330, 0.9563, 0.6756, -0.4539),
+            AerosolType::Maritime => (0.9915, 0.273, 0.9554, 0.7631, -0.6394),
+            AerosolType::Desert => (0.8787, 0.095, 0.9598, 0.8200, -0.6777),
+        };
+        (
+            ssa,
+            alpha,
+            AerosolPhase::DoubleHenyeyGreenstein {
+                weight,
+                g_forward,
+                g_backward,
+            },
+        )
+    }
+}
+
 /// Mean cosine `⟨cos θ⟩ = 3g(4 + g²) / (5(2 + g²))` of the Cornette–Shanks phase function
 /// with parameter `g` (the integral of eq. 4 against cos θ; 1.2 g for small g, 0.844 for
 /// g = 0.8).
@@ -80,6 +206,25 @@ mod tests {
                 "{g}: {mean}"
             );
         }
+        // The double Henyey–Greenstein of every type is normalised and has its mean cosine.
+        for t in AerosolType::ALL {
+            let phase = t.optics().2;
+            let n = 200_000;
+            let (mut norm, mut mean) = (0.0, 0.0);
+            for i in 0..n {
+                let mu = -1.0 + (i as f64 + 0.5) * 2.0 / n as f64;
+                let p = phase.eval(mu, 0.0) * 2.0 / n as f64 * 2.0 * PI;
+                norm += p;
+                mean += mu * p;
+            }
+            assert!((norm - 1.0).abs() < 2e-3, "{t:?}: {norm}");
+            assert!(
+                (mean - phase.mean_cosine(0.0)).abs() < 2e-3,
+                "{t:?}: {mean}"
+            );
+            assert_eq!(AerosolType::from_name(&t.name().to_uppercase()), Some(t));
+        }
+        assert_eq!(AerosolType::from_name("volcanic"), None);
         // g = 0 is the Rayleigh phase function 3/(16π)(1 + cos²θ).
         assert!((cornette_shanks_phase(0.3, 0.0) - 3.0 / (16.0 * PI) * 1.09).abs() < 1e-12);
     }

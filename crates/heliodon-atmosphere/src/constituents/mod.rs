@@ -57,7 +57,7 @@ impl Medium {
             mie_extinction,
             ozone_absorption,
             ms_forward_fraction: match config.multiple_scattering {
-                MultipleScattering::Similarity => mie::cornette_shanks_mean_cosine(a.asymmetry),
+                MultipleScattering::Similarity => a.phase.mean_cosine(a.asymmetry),
                 MultipleScattering::Isotropic => 0.0,
             },
             air_profile: config.air_profile,

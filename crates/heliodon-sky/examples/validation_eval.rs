@@ -186,9 +186,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
             Some("turbidity") => {
-                // Preetham 1999 App. A: β = 0.04608 T − 0.04586 at 1 µm, so from τ₅₅₀, α.
-                let beta = num(1)? * 0.55f64.powf(num(2)?);
-                writeln!(out, "turbidity {}", (beta + 0.04586) / 0.04608)?;
+                let haze = heliodon_sky::haze::Haze::from_optical_depth(num(1)?, num(2)?)?;
+                writeln!(out, "turbidity {}", haze.preetham_turbidity())?;
             }
             Some("etr") => {
                 let e =

@@ -5,7 +5,9 @@
 //! * [`SkyModel`]: the trait every sky implements — sky radiance per direction and the sun
 //!   seen through the same atmosphere; [`preetham1999`] is the first model;
 //! * [`hosek_wilkie`]: the Hosek & Wilkie 2012 spectral sky with its 2013 solar radiance;
-//! * [`solar_disk`]: the size of the sun, shared by every model.
+//! * [`solar_disk`]: the size of the sun, shared by every model;
+//! * [`haze`]: one vocabulary (visibility, τ₅₅₀ + Ångström, Preetham or Linke turbidity) mapped
+//!   to every model's parameters.
 //!
 //! Units and frames are those of `docs/conventions.md`.
 #![deny(missing_docs)]
@@ -13,6 +15,7 @@
 pub mod atmosphere;
 pub mod day_sequence;
 pub mod error;
+pub mod haze;
 pub mod hosek_wilkie;
 pub mod model;
 pub mod preetham1999;

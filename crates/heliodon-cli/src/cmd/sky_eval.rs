@@ -25,6 +25,10 @@ pub fn run(args: &SkyEvalArgs) -> anyhow::Result<()> {
     let xyz = sky.xyz(view);
     let chroma = xyz.chromaticity();
     let rgb = sky.rgb_radiance(view);
+    // Like-for-like irradiance of every model: direct normal, diffuse and global horizontal.
+    let direct_normal = sky.sun_illuminance_lux();
+    let diffuse = sky.diffuse_horizontal_illuminance_lux();
+    let global = direct_normal * sky.sun_direction().y.max(0.0) + diffuse;
     if args.json {
         print_json(&json!({
             "model": sky.name(),
@@ -36,6 +40,9 @@ pub fn run(args: &SkyEvalArgs) -> anyhow::Result<()> {
             "rgb": rgb,
             "rgb_unit": "W m^-2 sr^-1 (linear Rec.709; 683 lm/W x luminance(rgb) = cd/m^2)",
             "XYZ": [xyz.x, xyz.y, xyz.z],
+            "direct_normal_illuminance_lux": direct_normal,
+            "diffuse_horizontal_illuminance_lux": diffuse,
+            "global_horizontal_illuminance_lux": global,
         }))
     } else {
         println!("{} sky, turbidity {}", sky.name(), args.model.turbidity);
@@ -48,6 +55,9 @@ pub fn run(args: &SkyEvalArgs) -> anyhow::Result<()> {
             "  RGB         {:.5} {:.5} {:.5} W·m⁻²·sr⁻¹ (linear Rec.709)",
             rgb[0], rgb[1], rgb[2]
         );
+        println!("  direct normal       {direct_normal:.1} lx");
+        println!("  diffuse horizontal  {diffuse:.1} lx");
+        println!("  global horizontal   {global:.1} lx");
         Ok(())
     }
 }

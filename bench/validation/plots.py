@@ -196,5 +196,30 @@ def write_doc(doc, rows, res, kp, models, twilight, disort_results, extra):
     for e, v in res["spectrl2"].items():
         lines.append(f"| {float(e):.0f}° | {v['model_lux']:.0f} | {v['spectrl2_lux']:.0f} | "
                      f"{v['ratio']:.3f} |")
+    default = doc.parent.parent / "bench" / "validation" / "out" / "results_default.json"
+    if extra and default.exists():
+        import json
+        d = json.load(open(default))
+        lines += [
+            "",
+            "## The default aerosol (Cornette–Shanks, g = 0.8, ω = 0.9) in the same checks",
+            "",
+            "From `validate.py` without `--extra` (`out/results_default.json`):",
+            "",
+            "| check | default | " + " ".join(f"{k}={v}" for k, v in extra.items()) + " |",
+            "| --- | --- | --- |",
+        ]
+        for key, label, f in [("aureole_median_ratio", "Kider aureole median", "{:.3f}"),
+                              ("body_rms", "Kider body RMS", "{:.3f}"),
+                              ("body_bias", "Kider body bias", "{:+.3f}"),
+                              ("chroma_rms", "Kider chromaticity RMS", "{:.4f}")]:
+            lines.append(f"| {label} | {f.format(d['kider'][key])} | "
+                         f"{f.format(res['kider'][key])} |")
+        for tau in d["disort"]:
+            lines.append(f"| DISORT τ₅₅₀ {tau} RMS | {d['disort'][tau]['rms']:.3f} | "
+                         f"{res['disort'][tau]['rms']:.3f} |")
+        for e in d["twilight"]:
+            lines.append(f"| twilight {float(e):.0f}° ratio | {d['twilight'][e]['ratio']:.2f} | "
+                         f"{res['twilight'][e]['ratio']:.2f} |")
     lines.append("")
     doc.write_text("\n".join(lines))

@@ -142,6 +142,12 @@ def write_doc(doc, rows, res, kp, models, twilight, disort_results, extra):
         "",
         "![three scans](images/validation/kider-scans.png)",
         "",
+        "With the similarity multiple scattering the Cornette–Shanks default (g = 0.8) gets the "
+        "sky body right (11.5 % RMS, +1.0 %) but is 1.46× too bright in the aureole and too "
+        "blue (0.020); the continental type's Mie phase function (less forward) brings the "
+        "aureole to 1.17 and the chromaticity to 0.010 but the body to +14 %, mostly the 12° "
+        "ring (×1.2): one phase function does not fit both with this day's aerosol inputs.",
+        "",
     ]
     for k, v in res["kider_models"].items():
         lines.append(
@@ -172,6 +178,17 @@ def write_doc(doc, rows, res, kp, models, twilight, disort_results, extra):
         "Rural dark-sky site (Cherry Springs, about 700 m), medians and quartiles per 0.5° bin; "
         "weather not controlled. heliodon: observer at 700 m, τ₅₅₀ = 0.08, α = 1.3, "
         "330 DU, albedo 0.15; horizontal illuminance (direct + sky) and zenith luminance.",
+        "",
+        "What made it 2–4.5× too bright: the air's density followed an exponential with the "
+        "sea-level scale height (8.4 km), which puts 1.3× too much air at 20 km, 2.3× at 35 km "
+        "and 3.2× at 50 km — the sunlit air above the planet's shadow that lights the twilight "
+        "sky; single Rayleigh scattering alone was already 3.2× the measured median at −6°. "
+        "With the US Standard Atmosphere 1976 density (same column, same optical depths) the "
+        "ratio is flat, ×1.7–2.2 from +4° to −8°, and −6° is within the AMS Glossary's "
+        "clear-sky range. The rest is not a twilight effect (it is there at +4°): the medians "
+        "mix nine sessions of uncontrolled weather (morning and evening medians differ by 35 % "
+        "at 0°), and the site's aerosol is not known. Not modelled: refraction (it would "
+        "brighten the sky near 0°), water vapour and O₂ bands.",
         "",
         "![twilight](images/validation/twilight.png)",
         "",

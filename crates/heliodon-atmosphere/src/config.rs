@@ -5,7 +5,9 @@
 //! | `ground_radius_m` | m | > 0 | 6 360 000 | Bruneton 2017 §4, Hillaire 2020 |
 //! | `top_radius_m` | m | > ground | 6 460 000 (100 km atmosphere) | Hillaire 2020 (Bruneton: 6 420 km) |
 //! | `observer_altitude_m` | m | 0 ≤ h < top − ground | 0 | |
-//! | `rayleigh_scale_height_m` | m | 1000..=20 000 | 8434.5 | [`crate::constituents::rayleigh`] |
+//! | `multiple_scattering` | | | [`MultipleScattering::Similarity`] | δ-scaling, Joseph et al. 1976 |
+//! | `air_profile` | | | [`AirProfile::UsStandard1976`] | US Standard Atmosphere 1976 |
+//! | `rayleigh_scale_height_m` | m | 1000..=20 000 | 8434.5 | [`crate::constituents::rayleigh`] (only with [`AirProfile::Exponential`]) |
 //! | `aerosol` | | | [`AerosolConfig`] | |
 //! | `ozone_column_du` | DU | 0..=1000 | 300 | Bruneton 2017 §4 |
 //! | `ground_albedo` | – | 0..=1 | 0.3 | Bruneton 2017 §4 (Hillaire: 0.3) |
@@ -14,8 +16,37 @@
 //! The top of the atmosphere is at 100 km rather than Bruneton's 60 km so that the
 //! upper-atmosphere scattering that lights the sky in deep twilight is kept.
 
+use crate::constituents::mie::{AerosolPhase, AerosolType};
 use crate::constituents::{mie, rayleigh};
 use crate::error::AtmosphereError;
+
+/// Vertical profile of the air density (Rayleigh scattering).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum AirProfile {
+    /// The US Standard Atmosphere 1976
+    /// ([`crate::constituents::rayleigh::us_standard_1976_relative_density`]): the same column
+    /// as the exponential one, but 1.3× less air at 20 km and 2.3× less at 35 km, where the
+    /// twilight sky is lit.
+    #[default]
+    UsStandard1976,
+    /// `exp(−h / rayleigh_scale_height_m)` (Bruneton 2017, Hillaire 2020).
+    Exponential,
+}
+
+/// How the orders of scattering above the first treat the aerosols' forward peak.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum MultipleScattering {
+    /// The similarity (δ-isotropic) approximation: the fraction `f = ⟨cos θ⟩` of each aerosol
+    /// scattering that goes forward is counted as unscattered (`σ_s → σ_s(1 − f)`,
+    /// `σ_t → σ_t − f σ_s`; van de Hulst 1974 / Joseph, Wiscombe & Weinman 1976's δ-scaling)
+    /// and the rest isotropic. Against DISORT it removes most of the isotropic approximation's
+    /// error with forward aerosol (docs/validation.md).
+    #[default]
+    Similarity,
+    /// Hillaire 2020 §5.5: every order above the first isotropic with the full coefficients,
+    /// which sends forward-scattered aerosol light sideways (too bright 40–120° from the sun).
+    Isotropic,
+}
 
 /// Aerosol parameters ([`crate::constituents::mie`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,6 +61,9 @@ pub struct AerosolConfig {
     pub scale_height_m: f64,
     /// Asymmetry parameter g of the Cornette–Shanks phase function (−0.99..=0.99).
     pub asymmetry: f64,
+    /// The phase function: Cornette–Shanks with `asymmetry` (the default) or a standard
+    /// type's Mie fit ([`Self::of_type`]).
+    pub phase: AerosolPhase,
 }
 
 impl Default for AerosolConfig {
@@ -40,11 +74,26 @@ impl Default for AerosolConfig {
             single_scattering_albedo: 0.9,
             scale_height_m: 1200.0,
             asymmetry: 0.8,
+            phase: AerosolPhase::CornetteShanks,
         }
     }
 }
 
 impl AerosolConfig {
+    /// The aerosols of the OPAC standard `kind` ([`AerosolType::optics`]: its ω and phase
+    /// function) with the optical depth `optical_depth_550` and Ångström exponent
+    /// `angstrom_exponent` (a measured one, or the type's own from [`AerosolType::optics`]).
+    pub fn of_type(kind: AerosolType, optical_depth_550: f64, angstrom_exponent: f64) -> Self {
+        let (ssa, _, phase) = kind.optics();
+        AerosolConfig {
+            optical_depth_550,
+            angstrom_exponent,
+            single_scattering_albedo: ssa,
+            phase,
+            ..AerosolConfig::default()
+        }
+    }
+
     /// The default aerosols with the optical depth of a Linke-style turbidity `T` in
     /// [1, 20] ([`mie::optical_depth_550_from_turbidity`], Preetham et al. 1999) and
     /// Preetham's α = 1.3.
@@ -109,7 +158,9 @@ impl Default for TableResolution {
 impl TableResolution {
     /// Small tables for previews and tests, about 8 times cheaper to build than the defaults.
     ///
-    /// Measured zenith luminance (cd/m², T = 3, ground albedo 0.2, observer at sea level)
+    /// Measured zenith luminance (cd/m², T = 3, ground albedo 0.2, observer at sea level,
+    /// with the exponential air profile of table format 2; the convergence with the US
+    /// Standard Atmosphere is checked in the sky-view tests)
     /// against a converged model (Ψ_ms on 128 × 32 nodes with 1024 directions and 60 steps,
     /// sky view 120 steps × 256 elevations, other sizes default):
     ///
@@ -192,7 +243,11 @@ pub struct AtmosphereConfig {
     pub top_radius_m: f64,
     /// Altitude of the observer above the ground, m. Not part of the precomputed tables.
     pub observer_altitude_m: f64,
-    /// Scale height of the air density, m.
+    /// Vertical profile of the air density.
+    pub air_profile: AirProfile,
+    /// Treatment of the aerosols in the multiple scattering.
+    pub multiple_scattering: MultipleScattering,
+    /// Scale height of the air density, m, with [`AirProfile::Exponential`].
     pub rayleigh_scale_height_m: f64,
     /// Aerosols.
     pub aerosol: AerosolConfig,
@@ -212,6 +267,8 @@ impl Default for AtmosphereConfig {
             ground_radius_m: 6_360_000.0,
             top_radius_m: 6_460_000.0,
             observer_altitude_m: 0.0,
+            air_profile: AirProfile::default(),
+            multiple_scattering: MultipleScattering::default(),
             rayleigh_scale_height_m: rayleigh::DEFAULT_SCALE_HEIGHT_M,
             aerosol: AerosolConfig::default(),
             ozone_column_du: 300.0,
@@ -325,6 +382,28 @@ impl AtmosphereConfig {
             0.99,
             "-0.99..=0.99",
         )?;
+        if let AerosolPhase::DoubleHenyeyGreenstein {
+            weight,
+            g_forward,
+            g_backward,
+        } = a.phase
+        {
+            check("aerosol.phase weight", weight, 0.0, 1.0, "0..=1")?;
+            check(
+                "aerosol.phase g_forward",
+                g_forward,
+                -0.99,
+                0.99,
+                "-0.99..=0.99",
+            )?;
+            check(
+                "aerosol.phase g_backward",
+                g_backward,
+                -0.99,
+                0.99,
+                "-0.99..=0.99",
+            )?;
+        }
         check(
             "ozone_column_du",
             self.ozone_column_du,

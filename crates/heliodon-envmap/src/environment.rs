@@ -210,7 +210,7 @@ impl EnvironmentMap {
     /// border is the horizon; not for photographs, whose ground continues the sky.
     pub fn with_horizon_edge(mut self) -> Result<Self, EnvmapError> {
         let h = self.image.height();
-        if self.kind != ProjectionKind::LatLong || h % 2 != 0 {
+        if self.kind != ProjectionKind::LatLong || !h.is_multiple_of(2) {
             return Err(EnvmapError::Parameter {
                 name: "horizon_edge (rows of a latlong map)",
                 value: f64::from(h),

@@ -9,17 +9,13 @@ use heliodon_render::integrator::{
     render, EnvironmentEstimator, HoldoutMode, RenderScene, RenderSettings,
 };
 use heliodon_render::scene::build::{build_lights, build_static};
-use heliodon_render::scene::description::{
-    parse, ExposureMode, SceneDescription, MAX_SCENE_BYTES,
-};
+use heliodon_render::scene::description::{parse, ExposureMode, SceneDescription, MAX_SCENE_BYTES};
 
 use crate::display::ToneMap;
 use crate::error::{failed, input, Result};
 use crate::moment::{DaySpan, Moment};
 use crate::place::{parse_time, Place};
 use crate::spec::{MAX_DEPTH, SPP};
-
-/// Largest scene file read, bytes: a scene is a page of TOML.
 
 /// One frame of a scene: its number, the time it shows and its label.
 #[derive(Clone, Debug, PartialEq)]

@@ -8,7 +8,8 @@
 //! predicts, as SVGF does). As in Schied et al. 2017 (SVGF, HPG 2017, §4.1) the
 //! filter smooths the image divided by the albedo (the incident light, free of texture)
 //! and multiplies the albedo back, so material edges stay sharp. Pixels that see no
-//! surface (the sky) are left as they are and take no part.
+//! synthetic surface (the sky, holdouts showing the photograph) are left as they are and
+//! take no part.
 //!
 //! The filter is biased (it blurs what it cannot tell from noise); it serves previews and
 //! animations that need clean frames fast. Nothing here depends on threads.
@@ -64,8 +65,14 @@ pub fn denoise(frame: &RenderOutput, options: &DenoiseOptions) -> RgbImage {
     let at = |img: &RgbImage, i: usize| Vec3A::from(img.get(i as u32 % w, i as u32 / w));
     let albedo: Vec<Vec3A> = (0..n).map(|i| at(&frame.albedo, i)).collect();
     let normal: Vec<Vec3A> = (0..n).map(|i| at(&frame.normal, i)).collect();
+    // A synthetic surface: some camera ray hit one (finite depth) that is not a holdout
+    // (alpha counts synthetic hits only). A holdout shows the photograph behind it, whose
+    // texture is not noise and owes nothing to the holdout material's albedo.
     let surface: Vec<bool> = (0..n)
-        .map(|i| frame.depth.get(i).is_some_and(|d| d.is_finite()))
+        .map(|i| {
+            frame.depth.get(i).is_some_and(|d| d.is_finite())
+                && frame.alpha.get(i).is_some_and(|&a| a > 0.0)
+        })
         .collect();
     let demodulate =
         |c: Vec3A, a: Vec3A| Vec3A::select(a.cmpgt(Vec3A::splat(MIN_ALBEDO)), c / a, c);

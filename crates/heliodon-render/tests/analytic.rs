@@ -771,3 +771,59 @@ fn adaptive_sampling_stops_converged_pixels() {
     let (a, b) = (mean(&out), mean(&uniform));
     assert!((a[1] / b[1] - 1.0).abs() < 0.01, "{a:?} vs {b:?}");
 }
+
+/// The denoiser leaves holdout pixels alone: they show the photograph behind them (here
+/// exactly, with no synthetic object to change it), whose texture is not noise and has
+/// nothing to do with the holdout material's albedo. Before, holdouts were filtered like
+/// synthetic surfaces and the photograph's 20 % stripes were blurred away.
+#[test]
+fn the_denoiser_keeps_the_photograph_on_holdouts() {
+    use heliodon_render::denoise::{denoise, DenoiseOptions};
+    // A panorama with stripes in azimuth, seen straight down around the nadir.
+    let mut image = RgbImage::new(32, 16);
+    for y in 0..16 {
+        for x in 0..32 {
+            let l = if (x / 2) % 2 == 0 { 1.0 } else { 1.2 };
+            image.set(x, y, [l, 0.9 * l, 0.8 * l]);
+        }
+    }
+    let (map, _) = EnvironmentMap::new(image, ProjectionKind::LatLong).unwrap();
+    let scene = RenderScene {
+        geometry: SceneGeometry::new(vec![ground(1000.0)]).unwrap(),
+        materials: vec![diffuse(0.3)],
+        holdout: vec![true],
+        camera: Camera::look_at(
+            Vec3A::new(0.0, 2.0, 0.0),
+            Vec3A::ZERO,
+            Vec3A::NEG_Z,
+            60.0,
+            1.0,
+        )
+        .unwrap(),
+        environment: Some(EnvironmentLight::new(EnvironmentSampler::new(map))),
+        background: None,
+        sun: None,
+        lights: LocalLights::default(),
+    };
+    let out = render(
+        &scene,
+        &RenderSettings {
+            width: 24,
+            height: 24,
+            ..settings(2)
+        },
+        &|_| {},
+    );
+    assert!(
+        out.depth.iter().all(|d| d.is_finite()),
+        "every pixel sees the plane"
+    );
+    let d = denoise(&out, &DenoiseOptions::default());
+    let worst = out
+        .image
+        .pixels()
+        .zip(d.pixels())
+        .map(|(p, q)| (p[1] - q[1]).abs() / p[1])
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-6, "holdout pixels changed by up to {worst}");
+}

@@ -67,11 +67,16 @@ pub fn denoise(frame: &RenderOutput, options: &DenoiseOptions) -> RgbImage {
     let normal: Vec<Vec3A> = (0..n).map(|i| at(&frame.normal, i)).collect();
     // A synthetic surface: some camera ray hit one (finite depth) that is not a holdout
     // (alpha counts synthetic hits only). A holdout shows the photograph behind it, whose
-    // texture is not noise and owes nothing to the holdout material's albedo.
+    // texture is not noise and owes nothing to the holdout material's albedo. A pixel
+    // that is not finite, in its colour or a guide, is left as it is and is no tap: one
+    // NaN would otherwise void the weights of every pixel whose kernel reaches it.
     let surface: Vec<bool> = (0..n)
         .map(|i| {
             frame.depth.get(i).is_some_and(|d| d.is_finite())
                 && frame.alpha.get(i).is_some_and(|&a| a > 0.0)
+                && at(&frame.image, i).is_finite()
+                && albedo[i].is_finite()
+                && normal[i].is_finite()
         })
         .collect();
     let demodulate =
@@ -165,4 +170,47 @@ pub fn denoise(frame: &RenderOutput, options: &DenoiseOptions) -> RgbImage {
         out.set(i as u32 % w, i as u32 / w, c.to_array());
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A flat 16 × 16 frame whose light alternates 0.4 / 0.6 in a checkerboard (pure noise
+    /// around 0.5), with one NaN pixel: every other pixel comes out finite and smoothed,
+    /// the NaN's neighbours too (before, a NaN tap voided their weights and left them
+    /// unfiltered), and the NaN pixel stays as it was.
+    #[test]
+    fn a_nan_pixel_neither_spreads_nor_stops_the_filter() {
+        let (w, h) = (16u32, 16u32);
+        let mut frame = RenderOutput {
+            image: RgbImage::new(w, h),
+            alpha: vec![1.0; (w * h) as usize],
+            shadow: RgbImage::new(w, h),
+            albedo: RgbImage::new(w, h),
+            normal: RgbImage::new(w, h),
+            depth: vec![2.0; (w * h) as usize],
+            discarded_samples: 0,
+        };
+        for y in 0..h {
+            for x in 0..w {
+                let l = if (x + y) % 2 == 0 { 0.4 } else { 0.6 };
+                frame.image.set(x, y, [l * 0.5; 3]);
+                frame.albedo.set(x, y, [0.5; 3]);
+                frame.normal.set(x, y, [0.0, 0.0, 1.0]);
+            }
+        }
+        frame.image.set(8, 8, [f32::NAN; 3]);
+        let out = denoise(&frame, &DenoiseOptions::default());
+        assert!(out.get(8, 8)[0].is_nan());
+        for y in 0..h {
+            for x in 0..w {
+                if (x, y) == (8, 8) {
+                    continue;
+                }
+                let v = out.get(x, y)[1];
+                assert!((v - 0.25).abs() < 0.01, "({x}, {y}): {v}");
+            }
+        }
+    }
 }

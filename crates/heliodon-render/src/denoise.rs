@@ -81,9 +81,11 @@ pub fn denoise(frame: &RenderOutput, options: &DenoiseOptions) -> RgbImage {
         .collect();
     let demodulate =
         |c: Vec3A, a: Vec3A| Vec3A::select(a.cmpgt(Vec3A::splat(MIN_ALBEDO)), c / a, c);
-    // Screen-space depth gradient (central differences over surface neighbours), so that a
-    // tilted plane's depth change across the kernel is not taken for an edge (Schied et
-    // al. 2017, Eq. 3: `|z_p − z_q| / (σ_z |∇z · (p − q)| + ε)`).
+    // Screen-space depth gradient, so that a tilted plane's depth change across the kernel
+    // is not taken for an edge (Schied et al. 2017, Eq. 3: `|z_p − z_q| / (σ_z |∇z · (p −
+    // q)| + ε)`): per axis the smaller one-sided difference to a surface neighbour, which
+    // stays on the pixel's own surface at a depth edge (a central difference there would
+    // take the jump for the slope and let the filter across it).
     let depth_at = |x: i64, y: i64| -> Option<f32> {
         if x < 0 || y < 0 || x >= i64::from(w) || y >= i64::from(h) {
             return None;
@@ -94,16 +96,24 @@ pub fn denoise(frame: &RenderOutput, options: &DenoiseOptions) -> RgbImage {
     let gradient: Vec<[f32; 2]> = (0..n)
         .map(|i| {
             let (x, y) = ((i as u32 % w) as i64, (i as u32 / w) as i64);
-            let d = |a: Option<f32>, b: Option<f32>, span: f32| match (a, b) {
-                (Some(a), Some(b)) => (a - b).abs() / span,
-                _ => 0.0,
+            let Some(centre) = depth_at(x, y) else {
+                return [0.0; 2];
             };
-            let centre = depth_at(x, y);
-            let gx = d(depth_at(x + 1, y), depth_at(x - 1, y), 2.0)
-                .max(d(depth_at(x + 1, y), centre, 1.0).min(d(centre, depth_at(x - 1, y), 1.0)));
-            let gy = d(depth_at(x, y + 1), depth_at(x, y - 1), 2.0)
-                .max(d(depth_at(x, y + 1), centre, 1.0).min(d(centre, depth_at(x, y - 1), 1.0)));
-            [gx, gy]
+            let slope = |before: Option<f32>, after: Option<f32>| {
+                let (b, a) = (
+                    before.map(|d| (centre - d).abs()),
+                    after.map(|d| (d - centre).abs()),
+                );
+                match (b, a) {
+                    (Some(b), Some(a)) => b.min(a),
+                    (Some(g), None) | (None, Some(g)) => g,
+                    (None, None) => 0.0,
+                }
+            };
+            [
+                slope(depth_at(x - 1, y), depth_at(x + 1, y)),
+                slope(depth_at(x, y - 1), depth_at(x, y + 1)),
+            ]
         })
         .collect();
     let mut light: Vec<Vec3A> = (0..n)
@@ -210,6 +220,43 @@ mod tests {
                 }
                 let v = out.get(x, y)[1];
                 assert!((v - 0.25).abs() < 0.01, "({x}, {y}): {v}");
+            }
+        }
+    }
+
+    /// A depth edge alone keeps the two sides apart: a 16 × 16 frame, its left half a
+    /// surface 1 m away lit 0.50, its right half one 3 m away lit 0.52 (same normal and
+    /// albedo, so only depth tells them apart), noise-free. Every pixel keeps its own
+    /// side's light within 0.1 %. Before, the pixels along the edge took the jump for the
+    /// depth gradient (a central difference across it) and blended the sides by 0.3 %.
+    #[test]
+    fn a_depth_edge_is_an_edge() {
+        let (w, h) = (16u32, 16u32);
+        let mut frame = RenderOutput {
+            image: RgbImage::new(w, h),
+            alpha: vec![1.0; (w * h) as usize],
+            shadow: RgbImage::new(w, h),
+            albedo: RgbImage::new(w, h),
+            normal: RgbImage::new(w, h),
+            depth: vec![0.0; (w * h) as usize],
+            discarded_samples: 0,
+        };
+        let side = |x: u32| if x < w / 2 { (1.0, 0.50) } else { (3.0, 0.52) };
+        for y in 0..h {
+            for x in 0..w {
+                let (depth, l) = side(x);
+                frame.image.set(x, y, [l * 0.5; 3]);
+                frame.albedo.set(x, y, [0.5; 3]);
+                frame.normal.set(x, y, [0.0, 0.0, 1.0]);
+                frame.depth[(y * w + x) as usize] = depth;
+            }
+        }
+        let out = denoise(&frame, &DenoiseOptions::default());
+        for y in 0..h {
+            for x in 0..w {
+                let want = 0.5 * side(x).1;
+                let v = out.get(x, y)[1];
+                assert!((v / want - 1.0).abs() < 1e-3, "({x}, {y}): {v} vs {want}");
             }
         }
     }

@@ -366,6 +366,8 @@ fn lamp(key: &str, l: &LightDescription) -> Result<LocalLight, BuildError> {
                     format!("{cone_angle_deg}° is outside (0°, 90°]"),
                 ));
             }
+            // pbrt-v4's default falloff width, 5°, no wider than the cone.
+            let cone_delta_deg = cone_delta_deg.unwrap_or(cone_angle_deg.min(5.0));
             if !(0.0..=cone_angle_deg).contains(&cone_delta_deg) {
                 return Err(invalid(
                     format!("{key}.cone_delta_deg"),
@@ -735,6 +737,19 @@ mod tests {
         let lights = built.lights.lights();
         assert_eq!(lights.len(), 3);
         let luminance = |v: Vec3A| 683.0 * (0.2126 * v.x + 0.7152 * v.y + 0.0722 * v.z);
+        // A spot narrower than the default 5° falloff builds, its falloff the whole cone;
+        // a falloff set wider than the cone is an error.
+        let narrow = "[[light]]\ntype = \"spot\"\nposition = [0, 3, 0]\nlook_at = [0, 0, 0]\n\
+                      candela = 100\ncone_angle_deg = 3";
+        let built_narrow = build_static(&scene(narrow), Path::new(".")).unwrap();
+        let omega = SpotLight::effective_solid_angle(3f32.to_radians(), 3f32.to_radians());
+        let narrow_power = built_narrow.lights.lights()[0].power();
+        assert!((luminance(narrow_power) / (100.0 * omega) - 1.0).abs() < 1e-4);
+        let too_wide = format!("{narrow}\ncone_delta_deg = 4");
+        let err = build_static(&scene(&too_wide), Path::new("."))
+            .err()
+            .unwrap();
+        assert!(err.to_string().contains("cone_delta_deg"), "{err}");
         // 800 lm from a point: Φ_v = 683 Y(Φ) = 800.
         assert!((luminance(lights[1].power()) / 800.0 - 1.0).abs() < 1e-4);
         // The emissive 1 m² plane: Φ_v = π L_v A = 500π lm.

@@ -81,9 +81,10 @@ pub enum LightDescription {
         /// Half-angle of the cone, degrees, in (0, 90].
         #[serde(default = "default_cone_angle")]
         cone_angle_deg: f32,
-        /// Width of the falloff inside the cone, degrees, in [0, cone_angle_deg].
-        #[serde(default = "default_cone_delta")]
-        cone_delta_deg: f32,
+        /// Width of the falloff inside the cone, degrees, in [0, cone_angle_deg]; unset,
+        /// 5° or the whole cone if it is narrower.
+        #[serde(default)]
+        cone_delta_deg: Option<f32>,
     },
 }
 
@@ -93,10 +94,6 @@ fn default_light_color() -> [f32; 3] {
 
 fn default_cone_angle() -> f32 {
     30.0
-}
-
-fn default_cone_delta() -> f32 {
-    5.0
 }
 
 /// `emission = { ... }` on a `[[shape]]` (a mesh or a plane): the surface glows like a

@@ -16,7 +16,8 @@
 //!   between the holdout surface's radiance rendered with and without the synthetic objects.
 //!   Light samples blocked by a synthetic object subtract their contribution (shadows); BSDF
 //!   rays that hit one add the object's radiance and subtract the light it hides (shadows and
-//!   interreflections). The local surface's diffuse albedo is taken from the photograph, as
+//!   interreflections). The scene's own lights (lamps, emissive shapes) are synthetic too:
+//!   what they shed on the surface is in `L_with` only. The local surface's diffuse albedo is taken from the photograph, as
 //!   Debevec fits the local scene's reflectance to it: the albedo for which the rendering
 //!   without objects reproduces `B`. Then `B + (L_with − L_without) = B · L_with / L_without`,
 //!   which is what is computed (both sums over the pixel's samples, so the ratio is stable);
@@ -577,6 +578,19 @@ impl RenderScene {
         if let Some(env) = &self.environment {
             if let Some(ls) = env.sample_rng(rng) {
                 light(&ls, &mut delta, &mut without);
+            }
+        }
+        // The scene's own lights are synthetic: what reaches the surface from them is in
+        // `L_with` only (sampled as at any vertex, so that BSDF rays that hit an emitter
+        // weigh against it in `radiance`).
+        if !self.lights.is_empty() {
+            let u_light = rng.next_f32();
+            let [a, b] = rng.next_2d();
+            if let Some(ls) =
+                self.lights
+                    .sample_li(s.shadow_origin, u_light, [a, b, rng.next_f32()])
+            {
+                delta += self.light_sample_contribution(s, &ls, settings);
             }
         }
         // A BSDF ray sees the lights in `without`; where it hits a synthetic object, `with`

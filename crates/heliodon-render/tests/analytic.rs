@@ -827,3 +827,66 @@ fn the_denoiser_keeps_the_photograph_on_holdouts() {
         .fold(0.0f32, f32::max);
     assert!(worst < 1e-6, "holdout pixels changed by up to {worst}");
 }
+
+/// A synthetic lamp lights a holdout (Debevec 1998's differential rendering: `L_with`
+/// includes the synthetic emitters): a holdout plane of albedo ρ under a uniform sky of
+/// radiance L_s, with a downward-facing emissive square (radiance L_e) 1 m above it,
+/// seen from below by a camera looking down at the plane's centre. The square replaces
+/// the sky over its configuration factor F (as in the test above), so `L_with = ρ L_s (1
+/// − F) + ρ L_e F` and `L_without = ρ L_s`: the composite is the background times `1 +
+/// F (L_e / L_s − 1)`, with and without MIS. Before, the holdout sampled no local light and
+/// its BSDF rays' hits on the emitter still took an MIS weight for it, so the lamp's
+/// light came in short (with MIS) or not at all (without).
+#[test]
+fn a_synthetic_emitter_lights_a_holdout() {
+    use heliodon_render::lights::area::AreaLight;
+    use heliodon_render::lights::local::LocalLight;
+    let emitter = Plane {
+        size: [1.0, 1.0],
+        transform: Transform {
+            rotation_deg: Vec3::new(180.0, 0.0, 0.0),
+            translation: Vec3::new(0.0, 1.0, 0.0),
+            ..Transform::IDENTITY
+        },
+    }
+    .to_mesh()
+    .unwrap();
+    let triangles = (0..emitter.triangle_count())
+        .map(|t| emitter.triangle(t).unwrap())
+        .collect();
+    let (sky, lamp) = (0.5f32, 4.0f32);
+    let light = AreaLight::new(triangles, Vec3A::splat(lamp), false).unwrap();
+    let x = 0.5f64;
+    let s = x / (1.0 + x * x).sqrt();
+    let f = 4.0 * (2.0 * s * s.atan()) / (2.0 * std::f64::consts::PI);
+    let want = f64::from(sky) * (1.0 + f * (f64::from(lamp / sky) - 1.0));
+    for mis in [true, false] {
+        let scene = RenderScene {
+            geometry: SceneGeometry::new(vec![ground(100.0), Shape::Mesh(emitter.clone())])
+                .unwrap(),
+            materials: vec![diffuse(0.3), diffuse(0.0)],
+            holdout: vec![true, false],
+            camera: low_top_camera(),
+            environment: Some(uniform_sky([sky; 3])),
+            background: None,
+            sun: None,
+            lights: LocalLights::new(vec![LocalLight::Area {
+                light: light.clone(),
+                shape: 1,
+            }]),
+        };
+        let out = render(
+            &scene,
+            &RenderSettings {
+                mis,
+                ..settings(256)
+            },
+            &|_| {},
+        );
+        let m = mean(&out);
+        assert!(
+            (m[1] / want - 1.0).abs() < 0.02,
+            "MIS {mis}: {m:?} vs {want}"
+        );
+    }
+}

@@ -83,11 +83,7 @@ impl ToneMap {
     /// The operator `name` (one of `heliodon tonemap`'s) with `params` set in order and an
     /// exposure adjustment in EV; every word is checked here.
     pub fn new(name: &str, params: &[(&str, &str)], exposure_ev: f32) -> Result<ToneMap> {
-        if !exposure_ev.is_finite() {
-            return Err(input(format!(
-                "tonemap.exposure (--exposure) {exposure_ev} is not finite"
-            )));
-        }
+        crate::spec::EXPOSURE.check(f64::from(exposure_ev))?;
         let operator = Operator::from_name_and_params(name, params)
             .map_err(|e| input(format!("tonemap: {e}")))?;
         Ok(ToneMap {

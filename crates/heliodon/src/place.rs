@@ -1,6 +1,6 @@
 //! A place on Earth and its clock.
 
-use chrono::{DateTime, FixedOffset, NaiveDate, NaiveTime, TimeZone};
+use chrono::{DateTime, Datelike, FixedOffset, NaiveDate, NaiveTime, TimeZone};
 use heliodon_sky::sun::{default_delta_t_s, position, Algorithm, Observer, SunPosition};
 use heliodon_sky::sun_events::{sun_events, SunEvents};
 
@@ -140,22 +140,55 @@ pub fn parse_utc_offset(text: &str) -> Result<FixedOffset> {
 
 /// A calendar date, YYYY-MM-DD.
 pub fn parse_date(text: &str) -> Result<NaiveDate> {
-    NaiveDate::parse_from_str(text, "%Y-%m-%d")
-        .map_err(|e| input(format!("date '{text}' is not YYYY-MM-DD: {e}")))
+    let date = NaiveDate::parse_from_str(text, "%Y-%m-%d")
+        .map_err(|e| input(format!("date '{text}' is not YYYY-MM-DD: {e}")))?;
+    check_year(text, date.year())?;
+    Ok(date)
+}
+
+/// Years NREL SPA is valid for (Reda & Andreas 2004, §1: −2000 to 6000). Refusing the rest
+/// also keeps every day's local midnight and its neighbours inside the calendar library's
+/// range, so day spans never overflow it.
+pub const YEARS: std::ops::RangeInclusive<i32> = -2000..=6000;
+
+fn check_year(text: &str, year: i32) -> Result<()> {
+    if YEARS.contains(&year) {
+        Ok(())
+    } else {
+        Err(input(format!(
+            "'{text}': year {year} is outside [{}, {}], the years NREL SPA is valid for",
+            YEARS.start(),
+            YEARS.end()
+        )))
+    }
 }
 
 /// An RFC 3339 time with UTC offset; `what` names the key or flag in the error.
 pub fn parse_time(what: &str, text: &str) -> Result<DateTime<FixedOffset>> {
-    DateTime::parse_from_rfc3339(text).map_err(|e| {
+    let time = DateTime::parse_from_rfc3339(text).map_err(|e| {
         input(format!(
             "{what}: '{text}' is not an RFC 3339 time with UTC offset (e.g. 2026-06-21T12:00:00+02:00): {e}"
         ))
-    })
+    })?;
+    check_year(text, time.year()).map_err(|e| input(format!("{what}: {e}")))?;
+    Ok(time)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn dates_outside_spa_years_are_refused() {
+        assert!(parse_date("6000-12-31").is_ok());
+        assert!(parse_date("-2000-01-01").is_ok());
+        let err = parse_date("+262142-12-31").unwrap_err().to_string();
+        assert!(err.contains("year 262142") && err.contains("SPA"), "{err}");
+        assert!(parse_time("sun.time", "6001-01-01T00:00:00Z")
+            .unwrap_err()
+            .to_string()
+            .starts_with("sun.time: "));
+    }
 
     #[test]
     fn places_check_their_coordinates_and_default_the_clock() {

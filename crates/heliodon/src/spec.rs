@@ -64,6 +64,17 @@ pub const LONGITUDE: Quantity = Quantity {
     max: 180.0,
 };
 
+/// Exposure adjustment before tone mapping, EV (stops). 2^±64 keeps any finite radiance a
+/// scene or map may hold (≤ 10¹¹ W·m⁻²·sr⁻¹) far inside f32's range; 2^200 overflowed to
+/// Inf and gave an all-black image.
+pub const EXPOSURE: Quantity = Quantity {
+    key: "tonemap.exposure",
+    flag: "--exposure",
+    unit: " EV",
+    min: -64.0,
+    max: 64.0,
+};
+
 /// Observer elevation above sea level, metres.
 pub const ELEVATION: Quantity = Quantity {
     key: "elevation_m",

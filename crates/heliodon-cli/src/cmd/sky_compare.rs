@@ -98,12 +98,9 @@ pub fn run(args: &SkyCompareArgs) -> anyhow::Result<()> {
             args.width
         )));
     }
-    if !(-64.0..=64.0).contains(&args.exposure) {
-        return Err(input_error(format!(
-            "--exposure {} EV is outside [−64, 64]",
-            args.exposure
-        )));
-    }
+    heliodon::spec::EXPOSURE
+        .check(args.exposure)
+        .map_err(facade)?;
     let columns = columns(args)?;
     let extras = extra_rows(&args.extra)?;
     let projection = match args.projection {

@@ -3,11 +3,7 @@
 use heliodon_image::tonemap::{Exposure, Operator, ToneMapper};
 use heliodon_image::RgbImage;
 
-use crate::report::input_error;
-
-/// Largest |exposure| in EV (stops), for `--exposure`, `[tonemap] exposure` and
-/// `sky render --exposure` alike (and `sky compare`'s own check).
-pub const MAX_EXPOSURE_EV: f32 = 64.0;
+use crate::report::{facade, input_error};
 
 /// A chosen operator with its exposure.
 pub struct ChosenToneMapper(Exposure<Operator>);
@@ -37,13 +33,9 @@ pub fn choose(
     params: &[(&str, &str)],
     exposure_ev: f32,
 ) -> anyhow::Result<ChosenToneMapper> {
-    // 2^±64 keeps any finite f32 radiance that a scene or map may hold (≤ 10¹¹) far inside
-    // f32's range; 2^200 overflowed to Inf and gave an all-black image.
-    if !(-MAX_EXPOSURE_EV..=MAX_EXPOSURE_EV).contains(&exposure_ev) {
-        return Err(input_error(format!(
-            "--exposure {exposure_ev} EV is outside [−{MAX_EXPOSURE_EV}, {MAX_EXPOSURE_EV}]"
-        )));
-    }
+    heliodon::spec::EXPOSURE
+        .check(f64::from(exposure_ev))
+        .map_err(facade)?;
     let operator = Operator::from_name_and_params(name, params).map_err(input_error)?;
     Ok(ChosenToneMapper(operator.with_exposure(exposure_ev)))
 }

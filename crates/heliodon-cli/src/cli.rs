@@ -211,10 +211,10 @@ pub struct RenderArgs {
     /// Render only shard I of N of the frames (0-based), for a farm; default from
     /// JOB_COMPLETION_INDEX/JOB_COMPLETION_COUNT (Kubernetes Indexed Job) or
     /// SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT (SLURM array). A shard writes frames only;
-    /// --assemble makes the sheet and animation.
+    /// --assemble makes the sheet, animation and MP4.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// Make the contact sheet and animation from the frames on disk (rendering nothing).
+    /// Make the contact sheet, animation and MP4 from the frames on disk (rendering nothing).
     #[arg(long)]
     pub assemble: bool,
     /// Samples per pixel (overrides [film].spp).

@@ -1034,6 +1034,10 @@ fn a_sequence_rerenders_exactly_what_changed() {
     assert_eq!(first["frames_rendered"].as_array().unwrap().len(), 4);
     assert!(dir.path().join("out/d_sheet.png").is_file());
     assert!(dir.path().join("out/d_anim.png").is_file());
+    // The video (issue 9): an MP4 whose first box is `ftyp`, reported in the JSON.
+    let video = std::fs::read(dir.path().join("out/d.mp4")).unwrap();
+    assert!(video.len() > 8 && &video[4..8] == b"ftyp", "not an MP4");
+    assert!(first["video"].as_str().unwrap().ends_with("d.mp4"));
     // Nothing changed: nothing to do.
     let again = render_json_in(dir.path(), &["day.toml"]);
     assert_eq!(again["frames_reused"], 4);
@@ -1142,7 +1146,9 @@ fn shards_rendered_apart_equal_one_run_byte_for_byte() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names.len(), 4 * 4 + 2, "{names:?}");
+    // Four layers and a record per frame; the sheet, the animation and the MP4.
+    assert_eq!(names.len(), 4 * 4 + 3, "{names:?}");
+    assert!(names.contains(&"d.mp4".to_string()), "{names:?}");
     for name in names {
         let a = std::fs::read(one.path().join("out").join(&name)).unwrap();
         let b = std::fs::read(farm.path().join("out").join(&name)).unwrap();

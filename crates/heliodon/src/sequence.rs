@@ -11,6 +11,7 @@
 //! | `out/day_0007_shadow.exr` | shadow matte, with holdouts only |
 //! | `out/day_0007.json` | the frame's record: fingerprint, layers, time, sun; written last |
 //! | `out/day_sheet.png`, `out/day_anim.png` | contact sheet and animated PNG of all frames |
+//! | `out/day.mp4` | H.264 video of all frames, the local time burnt into each |
 //!
 //! A frame is reused only when its record exists, its fingerprint — a SHA-256 of the heliodon
 //! version, the parsed scene, the bytes of every mesh and map it reads, the sampling
@@ -27,6 +28,7 @@ use heliodon_image::resize::downsample_to_width;
 use heliodon_image::{write_atomic, PngTransfer, RgbImage};
 use heliodon_render::integrator::RenderSettings;
 use heliodon_render::scene::description::ExposureMode;
+use heliodon_video::{Mp4Writer, MAX_HEIGHT, MAX_WIDTH, MIN_SIZE};
 use serde_json::json;
 use sha2::{Digest, Sha256};
 
@@ -43,6 +45,9 @@ const SHEET_TILE_WIDTH: u32 = 240;
 
 /// Delay between animation frames, ms.
 const ANIMATION_DELAY_MS: u16 = 250;
+
+/// Frame rate of the video, frames per second: the animation's pace.
+const VIDEO_FPS: f64 = 1000.0 / ANIMATION_DELAY_MS as f64;
 
 /// What a sequence does beyond the scene file.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -106,6 +111,8 @@ pub struct Assembled {
     pub sheet: PathBuf,
     /// The animated PNG.
     pub animation: PathBuf,
+    /// The H.264 MP4 video.
+    pub video: PathBuf,
 }
 
 /// What a run did.
@@ -234,6 +241,12 @@ impl<'a> Sequence<'a> {
             .with_file_name(format!("{}_anim.png", stem(&self.output)))
     }
 
+    /// The MP4 video.
+    pub fn mp4_path(&self) -> PathBuf {
+        self.output
+            .with_file_name(format!("{}.mp4", stem(&self.output)))
+    }
+
     /// Every layer frame `index` writes, in the order written (the record comes after).
     fn layers(&self, index: usize) -> Vec<PathBuf> {
         let mut out = Vec::new();
@@ -303,6 +316,7 @@ impl<'a> Sequence<'a> {
             .collect();
         outputs.push(self.sheet_path());
         outputs.push(self.animation_path());
+        outputs.push(self.mp4_path());
         for out in outputs {
             let c = canonical(&out);
             if let Some(clash) = inputs.iter().find(|i| **i == c) {
@@ -539,8 +553,8 @@ impl<'a> Sequence<'a> {
         .map_err(|e| failed(&record, e))
     }
 
-    /// Makes the contact sheet and the animated PNG from the frames on disk; every frame
-    /// must be current.
+    /// Makes the contact sheet, the animated PNG and the MP4 from the frames on disk; every
+    /// frame must be current.
     pub fn assemble(&self) -> Result<Assembled> {
         let count = self.scene.frames().len();
         if let Some(stale) = (0..count).find(|&i| !self.is_current(i)) {
@@ -564,8 +578,9 @@ impl<'a> Sequence<'a> {
             .collect::<Result<_>>()?;
         let animation = self.animation_path();
         write_apng(&animation, &frames, ANIMATION_DELAY_MS).map_err(|e| failed(&animation, e))?;
-        // A video of the same frames would be written here, beside the APNG.
         let labels: Vec<String> = self.scene.frames().iter().map(FrameInfo::label).collect();
+        let video = self.mp4_path();
+        write_video(&video, &frames, &labels).map_err(|e| failed(&video, e))?;
         let thumbs: Vec<RgbImage> = frames
             .iter()
             .map(|f| downsample_to_width(f, SHEET_TILE_WIDTH))
@@ -580,8 +595,70 @@ impl<'a> Sequence<'a> {
             .map_err(|e| Error::Failed(format!("contact sheet: {e}")))?;
         let sheet = self.sheet_path();
         write_png(&sheet, &sheet_image, Default::default()).map_err(|e| failed(&sheet, e))?;
-        Ok(Assembled { sheet, animation })
+        Ok(Assembled {
+            sheet,
+            animation,
+            video,
+        })
     }
+}
+
+/// Writes `frames` (display-referred, all one size) as an MP4 at [`VIDEO_FPS`], each with
+/// its label burnt in. Frames below the encoder's [`MIN_SIZE`] are enlarged by whole pixel
+/// repeats (so the label stays legible and nothing is invented); frames above
+/// [`MAX_WIDTH`] × [`MAX_HEIGHT`] are downsampled to fit.
+fn write_video(
+    path: &Path,
+    frames: &[RgbImage],
+    labels: &[String],
+) -> std::result::Result<(), heliodon_video::VideoError> {
+    let fit = |frame: &RgbImage| {
+        let (w, h) = (frame.width(), frame.height());
+        let factor = MIN_SIZE.div_ceil(w.min(h).max(1)).max(1);
+        if factor > 1 {
+            return enlarge(frame, factor);
+        }
+        let scale = (f64::from(MAX_WIDTH) / f64::from(w)).min(f64::from(MAX_HEIGHT) / f64::from(h));
+        if scale < 1.0 {
+            return downsample_to_width(frame, (f64::from(w) * scale).floor() as u32);
+        }
+        frame.clone()
+    };
+    let mut writer = None;
+    for (frame, label) in frames.iter().zip(labels) {
+        let fitted = fit(frame);
+        let video = match &mut writer {
+            Some(w) => w,
+            None => writer.insert(Mp4Writer::create(
+                path,
+                fitted.width(),
+                fitted.height(),
+                VIDEO_FPS,
+            )?),
+        };
+        video.push_frame(&fitted, label)?;
+    }
+    match writer {
+        Some(w) => w.finish().map(|_| ()),
+        None => Err(heliodon_video::VideoError::NoFrames),
+    }
+}
+
+/// `image` with every pixel repeated `factor` × `factor` times.
+fn enlarge(image: &RgbImage, factor: u32) -> RgbImage {
+    let (w, h) = (image.width(), image.height());
+    let mut out = RgbImage::new(w * factor, h * factor);
+    let src = image.data();
+    let width_out = (w * factor) as usize;
+    for (i, px) in out.data_mut().chunks_exact_mut(3).enumerate() {
+        let (x, y) = (
+            i % width_out / factor as usize,
+            i / width_out / factor as usize,
+        );
+        let j = (y * w as usize + x) * 3;
+        px.copy_from_slice(&src[j..j + 3]);
+    }
+    out
 }
 
 /// The output's file stem.

@@ -66,12 +66,14 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             return print_json(&json!({
                 "sheet": made.sheet.display().to_string(),
                 "animation": made.animation.display().to_string(),
+                "video": made.video.display().to_string(),
             }));
         }
         eprintln!(
-            "assembled {} and {}",
+            "assembled {}, {} and {}",
             made.sheet.display(),
-            made.animation.display()
+            made.animation.display(),
+            made.video.display()
         );
         return Ok(());
     }
@@ -107,6 +109,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             "frames_reused": reused,
             "sheet": report.assembled.as_ref().map(|a| a.sheet.display().to_string()),
             "animation": report.assembled.as_ref().map(|a| a.animation.display().to_string()),
+            "video": report.assembled.as_ref().map(|a| a.video.display().to_string()),
             "seconds": report.seconds,
         }))
     } else {
@@ -125,9 +128,10 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         );
         if let Some(a) = &report.assembled {
             eprintln!(
-                "sheet {}, animation {}",
+                "sheet {}, animation {}, video {}",
                 a.sheet.display(),
-                a.animation.display()
+                a.animation.display(),
+                a.video.display()
             );
         }
         Ok(())

@@ -217,9 +217,16 @@ pub struct RenderArgs {
     /// Make the contact sheet, animation and MP4 from the frames on disk (rendering nothing).
     #[arg(long)]
     pub assemble: bool,
-    /// Samples per pixel (overrides [film].spp).
+    /// Samples per pixel (overrides [film].spp); with --adaptive, the most a pixel takes.
     #[arg(long)]
     pub spp: Option<u32>,
+    /// Denoise each frame with its albedo, normal and depth layers (also [film].denoise).
+    #[arg(long)]
+    pub denoise: bool,
+    /// Adaptive sampling: a pixel stops once the standard error of its mean luminance is at
+    /// most REL_ERROR of the mean, e.g. 0.01 (overrides [film].adaptive_error).
+    #[arg(long, value_name = "REL_ERROR")]
+    pub adaptive: Option<f64>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,

@@ -1388,3 +1388,84 @@ fn a_span_without_sunrise_warns_and_a_missing_mesh_is_named_once() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(stderr.matches("nowhere.obj").count(), 1, "{stderr}");
 }
+
+/// One frame of [`DAY_SCENE`] (no `[animation]`), 32 × 24 at 8 spp, writing `f.exr`.
+fn still_scene() -> String {
+    let head = DAY_SCENE.split("[animation]").next().unwrap();
+    head.replace("width = 16", "width = 32")
+        .replace("height = 12", "height = 24")
+        .replace("spp = 2", "spp = 8")
+        .replace("out/d.exr", "f.exr")
+}
+
+/// RMS difference of two images, over every channel.
+fn rms_difference(a: &heliodon_image::RgbImage, b: &heliodon_image::RgbImage) -> f64 {
+    let sum: f64 = a
+        .data()
+        .iter()
+        .zip(b.data())
+        .map(|(x, y)| f64::from(x - y).powi(2))
+        .sum();
+    (sum / a.data().len() as f64).sqrt()
+}
+
+#[test]
+fn denoise_lowers_the_noise_between_two_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("f.toml"), still_scene()).unwrap();
+    let frame = |seed: &str, name: &str, extra: &[&str]| {
+        let mut args = vec!["f.toml", "--seed", seed, "-o", name];
+        args.extend_from_slice(extra);
+        let report = render_json_in(dir.path(), &args);
+        (report, read(&dir.path().join(name)))
+    };
+    let (_, raw1) = frame("1", "raw1.exr", &[]);
+    let (_, raw2) = frame("2", "raw2.exr", &[]);
+    let (report, clean1) = frame("1", "clean1.exr", &["--denoise"]);
+    assert_eq!(report["denoise"], true);
+    // `[film] denoise = true` is the same switch.
+    std::fs::write(
+        dir.path().join("f.toml"),
+        still_scene().replace("spp = 8", "spp = 8\n    denoise = true"),
+    )
+    .unwrap();
+    let (_, clean2) = frame("2", "clean2.exr", &[]);
+    let raw = rms_difference(&raw1, &raw2);
+    let clean = rms_difference(&clean1, &clean2);
+    assert!(raw1.data() != clean1.data(), "denoising changed nothing");
+    assert!(
+        clean < 0.8 * raw,
+        "two-seed RMS difference {clean} denoised vs {raw} raw"
+    );
+}
+
+#[test]
+fn adaptive_sampling_takes_fewer_samples_and_checks_its_range() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("f.toml"), still_scene()).unwrap();
+    let full = render_json_in(dir.path(), &["f.toml", "--spp", "64"]);
+    assert_eq!(full["frames_rendered"][0]["mean_spp"], 64.0);
+    let adaptive = render_json_in(dir.path(), &["f.toml", "--spp", "64", "--adaptive", "0.05"]);
+    let mean = adaptive["frames_rendered"][0]["mean_spp"].as_f64().unwrap();
+    assert!((16.0..64.0).contains(&mean), "mean spp {mean}");
+    // The frame record says so too, and the option is in the fingerprint (re-rendered).
+    assert_eq!(adaptive["frames_reused"], 0);
+    let record: Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("f.json")).unwrap()).unwrap();
+    assert_eq!(record["mean_spp"].as_f64(), Some(mean));
+    // The same key in the scene file; out of range from either place names both.
+    std::fs::write(
+        dir.path().join("f.toml"),
+        still_scene().replace("spp = 8", "spp = 8\n    adaptive_error = 2.0"),
+    )
+    .unwrap();
+    for args in [&["f.toml"][..], &["f.toml", "--adaptive", "0"][..]] {
+        let bad = render_in(dir.path(), args);
+        assert_eq!(bad.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8_lossy(&bad.stderr);
+        assert!(
+            stderr.contains("film.adaptive_error") && stderr.contains("--adaptive"),
+            "{stderr}"
+        );
+    }
+}

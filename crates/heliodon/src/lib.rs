@@ -76,6 +76,6 @@ pub use heliodon_render::scene::description::ExposureMode;
 pub use heliodon_sky::sun_events::{SunEvent, SunEvents};
 pub use moment::{DaySpan, Moment, MOMENT_KEYWORDS};
 pub use place::Place;
-pub use scene::{Frame, FrameInfo, RenderOptions, Scene};
+pub use scene::{Frame, FrameInfo, Refinement, RenderOptions, Scene};
 pub use sequence::{Assembled, FrameReport, Progress, Sequence, SequenceOptions, SequenceReport};
 pub use spec::{FrameRange, Shard};

@@ -5,8 +5,10 @@ use std::sync::Mutex;
 
 use chrono::{DateTime, FixedOffset};
 use heliodon_image::RgbImage;
+use heliodon_render::denoise::{denoise, DenoiseOptions};
 use heliodon_render::integrator::{
-    render, EnvironmentEstimator, HoldoutMode, RenderScene, RenderSettings,
+    render, render_adaptive, AdaptiveSampling, EnvironmentEstimator, HoldoutMode, RenderScene,
+    RenderSettings,
 };
 use heliodon_render::scene::build::{build_lights, build_static};
 use heliodon_render::scene::description::{parse, ExposureMode, SceneDescription, MAX_SCENE_BYTES};
@@ -15,7 +17,7 @@ use crate::display::ToneMap;
 use crate::error::{failed, input, Result};
 use crate::moment::{DaySpan, Moment};
 use crate::place::{parse_time, Place};
-use crate::spec::{MAX_DEPTH, SPP};
+use crate::spec::{ADAPTIVE_ERROR, MAX_DEPTH, SPP};
 
 /// One frame of a scene: its number, the time it shows and its label.
 #[derive(Clone, Debug, PartialEq)]
@@ -54,6 +56,20 @@ pub struct RenderOptions {
     pub terminator_fix: bool,
     /// A quick look: half the width and height, at most 4 samples per pixel.
     pub preview: bool,
+    /// Denoise every frame (also on with `[film] denoise = true`).
+    pub denoise: bool,
+    /// Adaptive sampling's relative error instead of `[film] adaptive_error`.
+    pub adaptive_error: Option<f64>,
+}
+
+/// What is done beyond plain sampling: adaptive sampling and denoising, from the scene's
+/// `[film]` and the [`RenderOptions`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Refinement {
+    /// Denoise the radiance ([`heliodon_render::denoise::denoise`], default options).
+    pub denoise: bool,
+    /// Adaptive sampling up to the settings' spp.
+    pub adaptive: Option<AdaptiveSampling>,
 }
 
 impl Default for RenderOptions {
@@ -66,6 +82,8 @@ impl Default for RenderOptions {
             lecture_estimator: None,
             terminator_fix: true,
             preview: false,
+            denoise: false,
+            adaptive_error: None,
         }
     }
 }
@@ -84,6 +102,8 @@ pub struct Frame {
     pub sun_direction: Option<[f32; 3]>,
     /// Samples discarded because they were not finite.
     pub discarded_samples: u64,
+    /// Mean samples a pixel took (the spp, or fewer with adaptive sampling).
+    pub mean_spp: f64,
 }
 
 /// A loaded scene: parsed, every key checked, meshes read, frames resolved.
@@ -268,18 +288,37 @@ impl Scene {
         Ok(s)
     }
 
+    /// The adaptive sampling and denoising of `options` and `[film]` (the options win),
+    /// range-checked.
+    pub fn refinement(&self, options: &RenderOptions) -> Result<Refinement> {
+        let f = &self.desc.film;
+        let adaptive = match options.adaptive_error.or(f.adaptive_error) {
+            Some(e) => Some(AdaptiveSampling {
+                relative_error: ADAPTIVE_ERROR.check(e)? as f32,
+                ..AdaptiveSampling::default()
+            }),
+            None => None,
+        };
+        Ok(Refinement {
+            denoise: options.denoise || f.denoise,
+            adaptive,
+        })
+    }
+
     /// Renders frame `index` with `options`.
     pub fn render_frame(&self, index: usize, options: &RenderOptions) -> Result<Frame> {
         let settings = self.settings(options)?;
-        self.render_with(index, &settings, &|_| {})
+        let refinement = self.refinement(options)?;
+        self.render_with(index, &settings, &refinement, &|_| {})
     }
 
-    /// Renders frame `index` with explicit sampling `settings`; `progress` is called with
-    /// each finished row (from worker threads).
+    /// Renders frame `index` with explicit sampling `settings` and `refinement`; `progress`
+    /// is called with each finished row (from worker threads).
     pub fn render_with(
         &self,
         index: usize,
         settings: &RenderSettings,
+        refinement: &Refinement,
         progress: &(dyn Fn(u32) + Sync),
     ) -> Result<Frame> {
         let info = self
@@ -300,8 +339,19 @@ impl Scene {
         scene.environment = lights.environment;
         scene.background = lights.background;
         scene.sun = lights.sun;
-        let out = render(&scene, settings, progress);
+        let (mut out, mean_spp) = match &refinement.adaptive {
+            Some(adaptive) => {
+                let (out, counts) = render_adaptive(&scene, settings, adaptive, progress);
+                let total: u64 = counts.iter().map(|&n| u64::from(n)).sum();
+                let mean = total as f64 / counts.len().max(1) as f64;
+                (out, mean)
+            }
+            None => (render(&scene, settings, progress), f64::from(settings.spp)),
+        };
         drop(scene);
+        if refinement.denoise {
+            out.image = denoise(&out, &DenoiseOptions::default());
+        }
         let mut alpha = RgbImage::new(out.image.width(), out.image.height());
         for (px, a) in alpha.data_mut().chunks_exact_mut(3).zip(&out.alpha) {
             px.fill(*a);
@@ -313,6 +363,7 @@ impl Scene {
             shadow: self.has_holdout.then_some(out.shadow),
             sun_direction: lights.sun_direction.map(|d| [d.x, d.y, d.z]),
             discarded_samples: out.discarded_samples,
+            mean_spp,
         })
     }
 

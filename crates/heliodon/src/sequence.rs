@@ -34,7 +34,9 @@ use sha2::{Digest, Sha256};
 
 use crate::display::Meter;
 use crate::error::{failed, input, Error, Result};
-use crate::scene::{canonical, extension, read_bounded, FrameInfo, RenderOptions, Scene};
+use crate::scene::{
+    canonical, extension, read_bounded, FrameInfo, Refinement, RenderOptions, Scene,
+};
 use crate::spec::{FrameRange, Shard};
 
 /// Largest input file hashed into a fingerprint, bytes.
@@ -100,6 +102,8 @@ pub struct FrameReport {
     pub seconds: f64,
     /// Samples discarded as not finite.
     pub discarded_samples: u64,
+    /// Mean samples a pixel took (fewer than the spp with adaptive sampling; 0 when reused).
+    pub mean_spp: f64,
     /// Direction towards the sun in the scene frame.
     pub sun_direction: Option<[f32; 3]>,
 }
@@ -126,6 +130,8 @@ pub struct SequenceReport {
     pub assembled: Option<Assembled>,
     /// The sampling used.
     pub settings: RenderSettings,
+    /// The adaptive sampling and denoising used.
+    pub refinement: Refinement,
     /// Wall-clock time, s.
     pub seconds: f64,
 }
@@ -135,6 +141,7 @@ pub struct Sequence<'a> {
     scene: &'a Scene,
     options: SequenceOptions,
     settings: RenderSettings,
+    refinement: Refinement,
     output: PathBuf,
     linear_ext: String,
     selected: Vec<usize>,
@@ -148,6 +155,7 @@ impl<'a> Sequence<'a> {
     /// "Outputs") and that no output is one of the scene's inputs.
     pub fn new(scene: &'a Scene, options: SequenceOptions) -> Result<Sequence<'a>> {
         let settings = scene.settings(&options.render)?;
+        let refinement = scene.refinement(&options.render)?;
         let given = options.output.is_some();
         let mut output = options
             .output
@@ -186,6 +194,7 @@ impl<'a> Sequence<'a> {
             scene,
             options,
             settings,
+            refinement,
             output,
             linear_ext,
             selected,
@@ -353,11 +362,12 @@ impl<'a> Sequence<'a> {
         let scene = self.scene;
         let time = scene.frames()[index].time.map(|t| t.to_rfc3339());
         let text = format!(
-            "heliodon {}\nscene {:?}\ninputs {}\nsettings {:?}\nexposure {:?} {:?} frames {}\noutput {}\nframe {index} {time:?}\n",
+            "heliodon {}\nscene {:?}\ninputs {}\nsettings {:?}\nrefinement {:?}\nexposure {:?} {:?} frames {}\noutput {}\nframe {index} {time:?}\n",
             env!("CARGO_PKG_VERSION"),
             scene.description(),
             self.inputs_digest,
             self.settings,
+            self.refinement,
             self.mode,
             self.ev100,
             scene.frames().len(),
@@ -404,9 +414,9 @@ impl<'a> Sequence<'a> {
             spp: self.settings.spp.min(4),
             ..self.settings
         };
-        let frame = self
-            .scene
-            .render_with(brightest, &meter_settings, &|_| {})?;
+        let frame =
+            self.scene
+                .render_with(brightest, &meter_settings, &Refinement::default(), &|_| {})?;
         Ok(Some(Meter::of(&frame.radiance)))
     }
 
@@ -439,6 +449,7 @@ impl<'a> Sequence<'a> {
                     reused: true,
                     seconds: 0.0,
                     discarded_samples: 0,
+                    mean_spp: 0.0,
                     sun_direction: None,
                 });
                 continue;
@@ -446,7 +457,9 @@ impl<'a> Sequence<'a> {
             let t0 = Instant::now();
             let frame = self
                 .scene
-                .render_with(index, &self.settings, &|_| progress(Progress::Row))?;
+                .render_with(index, &self.settings, &self.refinement, &|_| {
+                    progress(Progress::Row)
+                })?;
             let seconds = t0.elapsed().as_secs_f64();
             self.write_frame(index, &frame, exposure.as_ref())?;
             progress(Progress::FrameDone { index });
@@ -456,6 +469,7 @@ impl<'a> Sequence<'a> {
                 reused: false,
                 seconds,
                 discarded_samples: frame.discarded_samples,
+                mean_spp: frame.mean_spp,
                 sun_direction: frame.sun_direction,
             });
         }
@@ -470,6 +484,7 @@ impl<'a> Sequence<'a> {
             exposure,
             assembled,
             settings: self.settings,
+            refinement: self.refinement,
             seconds: started.elapsed().as_secs_f64(),
         })
     }
@@ -540,6 +555,9 @@ impl<'a> Sequence<'a> {
             "width": self.settings.width,
             "height": self.settings.height,
             "spp": self.settings.spp,
+            "mean_spp": frame.mean_spp,
+            "denoised": self.refinement.denoise,
+            "adaptive_error": self.refinement.adaptive.map(|a| a.relative_error),
             "exposure_ev100": exposure.map(Meter::ev100),
             "sun_direction": frame.sun_direction,
             "discarded_samples": frame.discarded_samples,

@@ -46,6 +46,16 @@ impl Quantity {
     }
 }
 
+/// Adaptive sampling's target: the standard error of a pixel's mean luminance relative to
+/// the mean (dimensionless; 0.01 = 1 %).
+pub const ADAPTIVE_ERROR: Quantity = Quantity {
+    key: "film.adaptive_error",
+    flag: "--adaptive",
+    unit: "",
+    min: 1e-4,
+    max: 1.0,
+};
+
 /// Observer latitude, degrees north-positive.
 pub const LATITUDE: Quantity = Quantity {
     key: "latitude_deg",

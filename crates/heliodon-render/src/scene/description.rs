@@ -201,6 +201,15 @@ pub struct FilmDescription {
     pub seed: u64,
     /// Output file: `.exr`, `.hdr`, `.pfm` (linear) or `.png` (tone mapped).
     pub output: String,
+    /// Denoise the radiance with the albedo, normal and depth layers
+    /// ([`crate::denoise::denoise`]).
+    #[serde(default)]
+    pub denoise: bool,
+    /// Adaptive sampling: a pixel stops once the standard error of its mean luminance is
+    /// at most this fraction of the mean, `spp` being the most it takes
+    /// ([`crate::integrator::AdaptiveSampling`]); checked by the application layer.
+    #[serde(default)]
+    pub adaptive_error: Option<f64>,
 }
 
 fn default_spp() -> u32 {

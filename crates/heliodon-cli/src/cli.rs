@@ -540,9 +540,10 @@ pub struct SkyModelArgs {
     /// Sky model.
     #[arg(long, default_value = "preetham")]
     pub model: String,
-    /// Turbidity (Preetham: [1.7, 10]; Hosek–Wilkie: [1, 10]; 2 very clear, 3 clear, 6 hazy).
-    #[arg(long, default_value_t = 3.0)]
-    pub turbidity: f64,
+    /// Turbidity (Preetham: [1.7, 10]; Hosek–Wilkie: [1, 10]; 2 very clear, 3 clear, 6 hazy;
+    /// default 3).
+    #[arg(long)]
+    pub turbidity: Option<f64>,
     /// Lambertian ground albedo in [0, 1] (Hosek–Wilkie and the atmosphere; Preetham has none).
     #[arg(long, default_value_t = 0.2)]
     pub albedo: f64,
@@ -553,11 +554,23 @@ pub struct SkyModelArgs {
 
 /// Parameters only the physical atmosphere (`--model atmosphere`) has; each overrides what
 /// the turbidity implies.
-#[derive(Debug, Args, Default, Clone, Copy)]
+#[derive(Debug, Args, Default, Clone)]
 pub struct AtmosphereArgs {
     /// Aerosol optical depth at 550 nm (instead of the turbidity's).
     #[arg(long)]
     pub aod: Option<f64>,
+    /// Horizontal visibility in km, [1, 300], for every model instead of --turbidity and
+    /// --aod (Koschmieder; docs/sky.md, "One haze vocabulary").
+    #[arg(long, value_name = "KM")]
+    pub visibility: Option<f64>,
+    /// Linke turbidity at air mass 2, [2, 10], for every model instead of --turbidity and
+    /// --aod (Ineichen 2008, with 1.4 cm of water).
+    #[arg(long, value_name = "T_L")]
+    pub linke: Option<f64>,
+    /// OPAC aerosol type of the atmosphere: continental, urban, maritime or desert (its
+    /// single-scattering albedo, phase function and Ångström exponent).
+    #[arg(long)]
+    pub aerosol: Option<String>,
     /// Ångström exponent α of the aerosol optical depth, τ(λ) = τ₅₅₀ (λ/550 nm)^−α.
     #[arg(long)]
     pub angstrom: Option<f64>,

@@ -1469,3 +1469,117 @@ fn adaptive_sampling_takes_fewer_samples_and_checks_its_range() {
         );
     }
 }
+
+#[test]
+fn sky_flags_take_visibility_linke_and_aerosol_type() {
+    let eval = |extra: &[&str]| {
+        let mut args = vec![
+            "sky",
+            "eval",
+            "--sun-zenith",
+            "40",
+            "--view-zenith",
+            "60",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        json(&args)
+    };
+    // 23 km: Koschmieder's β = 3.912/23 − 0.0116 km⁻¹ over 1.2 km, τ₅₅₀ = 0.190 (α 1.3),
+    // Preetham's T = (τ 0.55^1.3 + 0.04586) / 0.04608 = 2.89 (Preetham 1999 App. A.6).
+    let hazy = eval(&["--visibility", "23"]);
+    assert_near(num(&hazy, "turbidity"), 2.892, 0.005, "turbidity of 23 km");
+    let linke = eval(&["--linke", "4"]);
+    assert!(num(&linke, "turbidity") > 3.0, "{linke}");
+    // The aerosol type changes the atmosphere's sky (another phase function and ω).
+    let lum = |t: &str| {
+        num(
+            &eval(&["--model", "atmosphere", "--aerosol", t]),
+            "luminance_cd_m2",
+        )
+    };
+    let (continental, maritime) = (lum("continental"), lum("maritime"));
+    assert!(continental.is_finite() && maritime.is_finite());
+    assert!(
+        (continental - maritime).abs() > 1e-3 * continental,
+        "{continental} {maritime}"
+    );
+    for (args, words) in [
+        (
+            &["--turbidity", "3", "--visibility", "23"][..],
+            &["--visibility", "--turbidity"][..],
+        ),
+        (
+            &["--aod", "0.1", "--linke", "3"][..],
+            &["--linke", "--aod"][..],
+        ),
+        (&["--visibility", "0.5"][..], &["--visibility", "0.5"][..]),
+        (
+            &["--model", "atmosphere", "--aerosol", "dust"][..],
+            &["dust", "maritime"][..],
+        ),
+        (
+            &["--aerosol", "urban"][..],
+            &["preetham", "aerosol type"][..],
+        ),
+    ] {
+        let mut all = vec!["sky", "eval", "--sun-zenith", "40", "--view-zenith", "60"];
+        all.extend_from_slice(args);
+        let out = heliodon(&all);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        for w in words {
+            assert!(stderr.contains(w), "{args:?}: {stderr}");
+        }
+    }
+}
+
+#[test]
+fn scene_sky_takes_visibility_linke_and_aerosol_type() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = |sky: &str| still_scene().replace("model = \"preetham\"", sky);
+    std::fs::write(dir.path().join("f.toml"), scene("model = \"preetham\"")).unwrap();
+    render_json_in(dir.path(), &["f.toml", "-o", "plain.exr"]);
+    std::fs::write(
+        dir.path().join("f.toml"),
+        scene("model = \"preetham\"\n    visibility_km = 10"),
+    )
+    .unwrap();
+    render_json_in(dir.path(), &["f.toml", "-o", "hazy.exr"]);
+    let (plain, hazy) = (
+        read(&dir.path().join("plain.exr")),
+        read(&dir.path().join("hazy.exr")),
+    );
+    assert!(
+        plain.data() != hazy.data(),
+        "10 km visibility changed nothing"
+    );
+    std::fs::write(
+        dir.path().join("f.toml"),
+        scene("model = \"atmosphere\"\n    aerosol = \"desert\"\n    linke_turbidity = 3"),
+    )
+    .unwrap();
+    render_json_in(dir.path(), &["f.toml", "-o", "desert.exr"]);
+    for (sky, words) in [
+        (
+            "model = \"preetham\"\n    turbidity = 3\n    linke_turbidity = 3",
+            &["sky.linke_turbidity", "sky.turbidity"][..],
+        ),
+        (
+            "model = \"preetham\"\n    visibility_km = 0.5",
+            &["sky.visibility_km"][..],
+        ),
+        (
+            "model = \"atmosphere\"\n    aerosol = \"dust\"",
+            &["sky.aerosol", "dust", "continental"][..],
+        ),
+    ] {
+        std::fs::write(dir.path().join("f.toml"), scene(sky)).unwrap();
+        let out = render_in(dir.path(), &["f.toml"]);
+        assert_eq!(out.status.code(), Some(2), "{sky}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        for w in words {
+            assert!(stderr.contains(w), "{sky}: {stderr}");
+        }
+    }
+}

@@ -82,6 +82,9 @@ fn to_sky(e: AtmosphereError) -> SkyError {
 /// (τ₅₅₀ and α from T, 300 DU of ozone, an observer on the ground).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct AtmosphereOverrides {
+    /// OPAC aerosol type: its single-scattering albedo, phase function and Ångström
+    /// exponent ([`heliodon_atmosphere::AerosolType::optics`]), keeping τ₅₅₀.
+    pub aerosol_type: Option<heliodon_atmosphere::AerosolType>,
     /// Aerosol optical depth at 550 nm.
     pub aerosol_optical_depth_550: Option<f64>,
     /// Ångström exponent α: τ(λ) = τ₅₅₀ (λ / 550 nm)^−α.
@@ -101,6 +104,7 @@ impl AtmosphereOverrides {
     /// The names of the overridden parameters, for error messages.
     pub fn names(&self) -> Vec<&'static str> {
         [
+            (self.aerosol_type.is_some(), "aerosol type"),
             (
                 self.aerosol_optical_depth_550.is_some(),
                 "aerosol optical depth",
@@ -116,6 +120,10 @@ impl AtmosphereOverrides {
 
     /// `config` with these parameters replaced (checked when the atmosphere is built).
     pub fn apply(&self, mut config: AtmosphereConfig) -> AtmosphereConfig {
+        if let Some(kind) = self.aerosol_type {
+            config.aerosol =
+                AerosolConfig::of_type(kind, config.aerosol.optical_depth_550, kind.optics().1);
+        }
         if let Some(v) = self.aerosol_optical_depth_550 {
             config.aerosol.optical_depth_550 = v;
         }

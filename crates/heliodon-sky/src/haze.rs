@@ -25,6 +25,115 @@ const RAYLEIGH_550_PER_KM: f64 = 0.0116;
 const AEROSOL_SCALE_HEIGHT_KM: f64 = 1.2;
 /// Ångström exponent Preetham 1999 assumes.
 pub const PREETHAM_ANGSTROM: f64 = 1.3;
+/// Preetham turbidity when the haze is not given (a clear day, τ₅₅₀ ≈ 0.20).
+pub const DEFAULT_TURBIDITY: f64 = 3.0;
+/// Precipitable water a Linke turbidity is read with, cm (a mid-latitude average; Ineichen
+/// 2008's `w`).
+pub const LINKE_WATER_CM: f64 = 1.4;
+
+/// The haze as a user states it, from a scene's `[sky]` or the sky commands' flags: the
+/// analytic models' turbidity and the atmosphere's τ₅₅₀ (which may go together), or one
+/// of visibility and Linke turbidity, which stand alone.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HazeWords {
+    /// Preetham turbidity T.
+    pub turbidity: Option<f64>,
+    /// The atmosphere's τ₅₅₀.
+    pub aerosol_optical_depth: Option<f64>,
+    /// Ångström exponent α (with τ₅₅₀ or visibility).
+    pub angstrom_exponent: Option<f64>,
+    /// Horizontal visibility, km.
+    pub visibility_km: Option<f64>,
+    /// Linke turbidity T_L at air mass 2, read with [`LINKE_WATER_CM`].
+    pub linke_turbidity: Option<f64>,
+}
+
+/// The names of [`HazeWords`]' fields where they were given (scene keys or flags), for errors.
+#[derive(Clone, Copy, Debug)]
+pub struct HazeNames {
+    /// Of the turbidity.
+    pub turbidity: &'static str,
+    /// Of τ₅₅₀.
+    pub aerosol_optical_depth: &'static str,
+    /// Of the visibility.
+    pub visibility_km: &'static str,
+    /// Of the Linke turbidity.
+    pub linke_turbidity: &'static str,
+}
+
+/// Each model's parameters for [`HazeWords`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelHaze {
+    /// What Preetham and Hosek–Wilkie take.
+    pub turbidity: f64,
+    /// The atmosphere's τ₅₅₀ (`None`: from the turbidity).
+    pub aerosol_optical_depth: Option<f64>,
+    /// The atmosphere's α (`None`: from the turbidity).
+    pub angstrom_exponent: Option<f64>,
+}
+
+/// The OPAC aerosol type named `name` (given as `key`), or an error listing the types.
+pub fn aerosol_type(key: &str, name: &str) -> Result<heliodon_atmosphere::AerosolType, SkyError> {
+    heliodon_atmosphere::AerosolType::from_name(name).ok_or_else(|| {
+        let known: Vec<&str> = heliodon_atmosphere::AerosolType::ALL
+            .iter()
+            .map(|t| t.name())
+            .collect();
+        SkyError::Atmosphere(format!(
+            "{key}: unknown aerosol type '{name}' (known: {})",
+            known.join(", ")
+        ))
+    })
+}
+
+impl HazeWords {
+    /// Maps the words to each model's parameters: visibility or Linke turbidity through
+    /// [`Haze`] (checked by its ranges); refuses two that conflict, naming both.
+    pub fn resolve(&self, names: &HazeNames) -> Result<ModelHaze, SkyError> {
+        let given = [
+            (self.turbidity.is_some(), names.turbidity),
+            (
+                self.aerosol_optical_depth.is_some(),
+                names.aerosol_optical_depth,
+            ),
+            (self.visibility_km.is_some(), names.visibility_km),
+            (self.linke_turbidity.is_some(), names.linke_turbidity),
+        ];
+        let alone: Vec<&str> = given[2..].iter().filter(|g| g.0).map(|g| g.1).collect();
+        if let Some(first) = alone.first() {
+            if let Some(other) = given.iter().find(|g| g.0 && g.1 != *first) {
+                return Err(SkyError::Atmosphere(format!(
+                    "{first} and {} both set the haze; give one",
+                    other.1
+                )));
+            }
+        }
+        let named = |name: &str, e: SkyError| SkyError::Atmosphere(format!("{name}: {e}"));
+        let haze = match (self.visibility_km, self.linke_turbidity) {
+            (Some(v), _) => Some(
+                Haze::from_visibility_km(v, self.angstrom_exponent.unwrap_or(PREETHAM_ANGSTROM))
+                    .map_err(|e| named(names.visibility_km, e))?,
+            ),
+            (_, Some(t)) => Some(
+                Haze::from_linke_turbidity(t, LINKE_WATER_CM)
+                    .map_err(|e| named(names.linke_turbidity, e))?,
+            ),
+            _ => None,
+        };
+        Ok(match haze {
+            Some(h) => ModelHaze {
+                turbidity: h.preetham_turbidity(),
+                aerosol_optical_depth: Some(h.optical_depth_550),
+                angstrom_exponent: Some(h.angstrom_exponent),
+            },
+            None => ModelHaze {
+                turbidity: self.turbidity.unwrap_or(DEFAULT_TURBIDITY),
+                aerosol_optical_depth: self.aerosol_optical_depth,
+                angstrom_exponent: self.angstrom_exponent,
+            },
+        })
+    }
+}
 
 /// The aerosol load of the sky, in heliodon's units (τ₅₅₀, α), with its equivalents.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -142,6 +251,34 @@ mod tests {
         // Kider's day (AERONET τ₅₅₀ 0.095, α 1.05): T = 2.10 for Preetham and Hosek–Wilkie.
         let kider = Haze::from_optical_depth(0.095, 1.05).unwrap();
         assert!((kider.preetham_turbidity() - 2.10).abs() < 0.01);
+    }
+
+    #[test]
+    fn the_words_map_to_each_model_and_conflicts_name_both() {
+        let names = HazeNames {
+            turbidity: "turbidity",
+            aerosol_optical_depth: "aod",
+            visibility_km: "visibility",
+            linke_turbidity: "linke",
+        };
+        let words = HazeWords {
+            visibility_km: Some(23.0),
+            ..HazeWords::default()
+        };
+        let m = words.resolve(&names).unwrap();
+        let h = Haze::from_visibility_km(23.0, PREETHAM_ANGSTROM).unwrap();
+        assert_eq!(m.aerosol_optical_depth, Some(h.optical_depth_550));
+        assert!((m.turbidity - h.preetham_turbidity()).abs() < 1e-12);
+        let plain = HazeWords::default().resolve(&names).unwrap();
+        assert_eq!(plain.turbidity, DEFAULT_TURBIDITY);
+        assert_eq!(plain.aerosol_optical_depth, None);
+        let both = HazeWords {
+            turbidity: Some(4.0),
+            linke_turbidity: Some(3.0),
+            ..HazeWords::default()
+        };
+        let e = both.resolve(&names).unwrap_err().to_string();
+        assert!(e.contains("linke") && e.contains("turbidity"), "{e}");
     }
 
     #[test]

@@ -117,7 +117,7 @@ pub fn run(args: &SkyCompareArgs) -> anyhow::Result<()> {
         sky_model::build(
             name,
             DVec3::Y,
-            args.turbidity,
+            Some(args.turbidity),
             args.albedo,
             &args.atmosphere,
             false,
@@ -136,7 +136,7 @@ pub fn run(args: &SkyCompareArgs) -> anyhow::Result<()> {
             let sky = sky_model::build(
                 name,
                 column.sun_direction,
-                args.turbidity,
+                Some(args.turbidity),
                 args.albedo,
                 &args.atmosphere,
                 false,

@@ -21,6 +21,7 @@ pub fn run(args: &SkyEvalArgs) -> anyhow::Result<()> {
         &args.model.atmosphere,
         true,
     )?;
+    let haze = sky_model::haze(args.model.turbidity, &args.model.atmosphere)?;
     let view = direction_from_angles(view_zenith, view_azimuth);
     let xyz = sky.xyz(view);
     let chroma = xyz.chromaticity();
@@ -32,7 +33,7 @@ pub fn run(args: &SkyEvalArgs) -> anyhow::Result<()> {
     if args.json {
         print_json(&json!({
             "model": sky.name(),
-            "turbidity": args.model.turbidity,
+            "turbidity": haze.turbidity,
             "albedo": args.model.albedo,
             "luminance_cd_m2": xyz.y,
             "x": chroma.map(|c| c.x),
@@ -45,7 +46,7 @@ pub fn run(args: &SkyEvalArgs) -> anyhow::Result<()> {
             "global_horizontal_illuminance_lux": global,
         }))
     } else {
-        println!("{} sky, turbidity {}", sky.name(), args.model.turbidity);
+        println!("{} sky, turbidity {:.3}", sky.name(), haze.turbidity);
         println!("  luminance   {:.3} cd/m²", xyz.y);
         match chroma {
             Some(c) => println!("  xy          {:.5} {:.5}", c.x, c.y),

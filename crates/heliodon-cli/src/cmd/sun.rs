@@ -97,7 +97,7 @@ pub fn position(args: &SunPositionArgs) -> anyhow::Result<()> {
         let sky = sky_model::build(
             &args.sun_model,
             direction,
-            turbidity,
+            Some(turbidity),
             0.2,
             &AtmosphereArgs::default(),
             true,

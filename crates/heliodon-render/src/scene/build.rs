@@ -11,6 +11,7 @@ use heliodon_envmap::sampling::EnvironmentSampler;
 use heliodon_envmap::sun_detect::{find_sun, split_sun, SunDetectOptions};
 use heliodon_image::RgbImage;
 use heliodon_sky::atmosphere::AtmosphereOverrides;
+use heliodon_sky::haze::{aerosol_type, HazeNames, HazeWords, ModelHaze, DEFAULT_TURBIDITY};
 use heliodon_sky::model::direction_from_angles;
 use heliodon_sky::solar_disk::mean_angular_radius_rad;
 use heliodon_sky::sun::{default_delta_t_s, position, Algorithm, Observer};
@@ -18,7 +19,7 @@ use heliodon_sky::{SkyModelKind, SkyParams};
 
 use super::description::{
     EmissionDescription, LightDescription, MaterialDescription, ScaleDescription, SceneDescription,
-    ShapeDescription, ShapeKind,
+    ShapeDescription, ShapeKind, SkyDescription,
 };
 use crate::bsdf::conductor::RoughConductor;
 use crate::bsdf::dielectric::SmoothDielectric;
@@ -110,6 +111,24 @@ fn with_path(path: &Path, source: &crate::mesh_io::MeshIoError) -> String {
     } else {
         format!("{shown}: {message}")
     }
+}
+
+/// `[sky]`'s haze words as each model's parameters (heliodon-sky's `haze`).
+fn sky_haze(sky: &SkyDescription) -> Result<ModelHaze, BuildError> {
+    HazeWords {
+        turbidity: sky.turbidity,
+        aerosol_optical_depth: sky.aerosol_optical_depth,
+        angstrom_exponent: sky.angstrom_exponent,
+        visibility_km: sky.visibility_km,
+        linke_turbidity: sky.linke_turbidity,
+    }
+    .resolve(&HazeNames {
+        turbidity: "sky.turbidity",
+        aerosol_optical_depth: "sky.aerosol_optical_depth",
+        visibility_km: "sky.visibility_km",
+        linke_turbidity: "sky.linke_turbidity",
+    })
+    .map_err(|e| invalid("sky", e.to_string()))
 }
 
 fn invalid(key: impl Into<String>, problem: impl Into<String>) -> BuildError {
@@ -667,14 +686,32 @@ pub fn build_lights(
                     format!("{} is outside [0, 1]", sky.ground_albedo),
                 ));
             }
+            let haze = sky_haze(sky)?;
             let params = SkyParams {
                 sun_direction: direction,
-                turbidity: sky.turbidity,
+                turbidity: haze.turbidity,
                 ground_albedo: sky.ground_albedo,
             };
+            let aerosol_type = match &sky.aerosol {
+                Some(name) => Some(
+                    aerosol_type("sky.aerosol", name).map_err(|e| invalid("sky", e.to_string()))?,
+                ),
+                None => None,
+            };
             let overrides = AtmosphereOverrides {
-                aerosol_optical_depth_550: sky.aerosol_optical_depth,
-                angstrom_exponent: sky.angstrom_exponent,
+                aerosol_type,
+                // What visibility or Linke turbidity imply reaches the atmosphere only; the
+                // analytic models got it as their turbidity (an explicit τ₅₅₀ is refused).
+                aerosol_optical_depth_550: if kind == SkyModelKind::Atmosphere {
+                    haze.aerosol_optical_depth
+                } else {
+                    sky.aerosol_optical_depth
+                },
+                angstrom_exponent: if kind == SkyModelKind::Atmosphere {
+                    haze.angstrom_exponent
+                } else {
+                    sky.angstrom_exponent
+                },
                 ozone_column_du: sky.ozone_du,
                 observer_altitude_m: sky.observer_altitude_m,
             };
@@ -732,7 +769,8 @@ pub fn build_lights(
     // The Sun's own limb darkening shapes every disk that is not a photograph's.
     let sun = sun.map(|disk| {
         let elevation = f64::from(disk.direction().y.clamp(-1.0, 1.0)).asin();
-        match solar_limb_darkening(elevation, sky.turbidity) {
+        let turbidity = sky_haze(sky).map_or(DEFAULT_TURBIDITY, |h| h.turbidity);
+        match solar_limb_darkening(elevation, turbidity) {
             Some(profile) => disk.with_limb_darkening(profile),
             None => disk,
         }

@@ -403,9 +403,18 @@ pub struct SkyDescription {
     /// (a constant `radiance`) or `"none"` (no sky light).
     #[serde(default = "default_sky_model")]
     pub model: String,
-    /// Turbidity (analytic models).
-    #[serde(default = "default_turbidity")]
-    pub turbidity: f64,
+    /// Preetham turbidity (analytic models; default 3).
+    #[serde(default)]
+    pub turbidity: Option<f64>,
+    /// Horizontal visibility, km, instead of the turbidity and τ₅₅₀ (heliodon-sky's `haze`).
+    #[serde(default)]
+    pub visibility_km: Option<f64>,
+    /// Linke turbidity at air mass 2, instead of the turbidity and τ₅₅₀.
+    #[serde(default)]
+    pub linke_turbidity: Option<f64>,
+    /// The atmosphere model's OPAC aerosol type: continental, urban, maritime or desert.
+    #[serde(default)]
+    pub aerosol: Option<String>,
     /// Lambertian ground albedo the sky model assumes, in [0, 1] (Hosek–Wilkie and the
     /// atmosphere; Preetham has none). It lights the sky, not the scene's own ground.
     #[serde(default = "default_ground_albedo")]
@@ -431,10 +440,6 @@ fn default_sky_model() -> String {
     "preetham".into()
 }
 
-fn default_turbidity() -> f64 {
-    3.0
-}
-
 fn default_ground_albedo() -> f64 {
     0.2
 }
@@ -443,7 +448,10 @@ impl Default for SkyDescription {
     fn default() -> Self {
         Self {
             model: default_sky_model(),
-            turbidity: default_turbidity(),
+            turbidity: None,
+            visibility_km: None,
+            linke_turbidity: None,
+            aerosol: None,
             ground_albedo: default_ground_albedo(),
             aerosol_optical_depth: None,
             angstrom_exponent: None,

@@ -1034,6 +1034,10 @@ fn a_sequence_rerenders_exactly_what_changed() {
     assert_eq!(first["frames_rendered"].as_array().unwrap().len(), 4);
     assert!(dir.path().join("out/d_sheet.png").is_file());
     assert!(dir.path().join("out/d_anim.png").is_file());
+    // The video (issue 9): an MP4 whose first box is `ftyp`, reported in the JSON.
+    let video = std::fs::read(dir.path().join("out/d.mp4")).unwrap();
+    assert!(video.len() > 8 && &video[4..8] == b"ftyp", "not an MP4");
+    assert!(first["video"].as_str().unwrap().ends_with("d.mp4"));
     // Nothing changed: nothing to do.
     let again = render_json_in(dir.path(), &["day.toml"]);
     assert_eq!(again["frames_reused"], 4);
@@ -1142,7 +1146,9 @@ fn shards_rendered_apart_equal_one_run_byte_for_byte() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names.len(), 4 * 4 + 2, "{names:?}");
+    // Four layers and a record per frame; the sheet, the animation and the MP4.
+    assert_eq!(names.len(), 4 * 4 + 3, "{names:?}");
+    assert!(names.contains(&"d.mp4".to_string()), "{names:?}");
     for name in names {
         let a = std::fs::read(one.path().join("out").join(&name)).unwrap();
         let b = std::fs::read(farm.path().join("out").join(&name)).unwrap();
@@ -1387,4 +1393,199 @@ fn a_span_without_sunrise_warns_and_a_missing_mesh_is_named_once() {
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(stderr.matches("nowhere.obj").count(), 1, "{stderr}");
+}
+
+/// One frame of [`DAY_SCENE`] (no `[animation]`), 32 × 24 at 8 spp, writing `f.exr`.
+fn still_scene() -> String {
+    let head = DAY_SCENE.split("[animation]").next().unwrap();
+    head.replace("width = 16", "width = 32")
+        .replace("height = 12", "height = 24")
+        .replace("spp = 2", "spp = 8")
+        .replace("out/d.exr", "f.exr")
+}
+
+/// RMS difference of two images, over every channel.
+fn rms_difference(a: &heliodon_image::RgbImage, b: &heliodon_image::RgbImage) -> f64 {
+    let sum: f64 = a
+        .data()
+        .iter()
+        .zip(b.data())
+        .map(|(x, y)| f64::from(x - y).powi(2))
+        .sum();
+    (sum / a.data().len() as f64).sqrt()
+}
+
+#[test]
+fn denoise_lowers_the_noise_between_two_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("f.toml"), still_scene()).unwrap();
+    let frame = |seed: &str, name: &str, extra: &[&str]| {
+        let mut args = vec!["f.toml", "--seed", seed, "-o", name];
+        args.extend_from_slice(extra);
+        let report = render_json_in(dir.path(), &args);
+        (report, read(&dir.path().join(name)))
+    };
+    let (_, raw1) = frame("1", "raw1.exr", &[]);
+    let (_, raw2) = frame("2", "raw2.exr", &[]);
+    let (report, clean1) = frame("1", "clean1.exr", &["--denoise"]);
+    assert_eq!(report["denoise"], true);
+    // `[film] denoise = true` is the same switch.
+    std::fs::write(
+        dir.path().join("f.toml"),
+        still_scene().replace("spp = 8", "spp = 8\n    denoise = true"),
+    )
+    .unwrap();
+    let (_, clean2) = frame("2", "clean2.exr", &[]);
+    let raw = rms_difference(&raw1, &raw2);
+    let clean = rms_difference(&clean1, &clean2);
+    assert!(raw1.data() != clean1.data(), "denoising changed nothing");
+    assert!(
+        clean < 0.8 * raw,
+        "two-seed RMS difference {clean} denoised vs {raw} raw"
+    );
+}
+
+#[test]
+fn adaptive_sampling_takes_fewer_samples_and_checks_its_range() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("f.toml"), still_scene()).unwrap();
+    let full = render_json_in(dir.path(), &["f.toml", "--spp", "64"]);
+    assert_eq!(full["frames_rendered"][0]["mean_spp"], 64.0);
+    let adaptive = render_json_in(dir.path(), &["f.toml", "--spp", "64", "--adaptive", "0.05"]);
+    let mean = adaptive["frames_rendered"][0]["mean_spp"].as_f64().unwrap();
+    assert!((16.0..64.0).contains(&mean), "mean spp {mean}");
+    // The frame record says so too, and the option is in the fingerprint (re-rendered).
+    assert_eq!(adaptive["frames_reused"], 0);
+    let record: Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("f.json")).unwrap()).unwrap();
+    assert_eq!(record["mean_spp"].as_f64(), Some(mean));
+    // The same key in the scene file; out of range from either place names both.
+    std::fs::write(
+        dir.path().join("f.toml"),
+        still_scene().replace("spp = 8", "spp = 8\n    adaptive_error = 2.0"),
+    )
+    .unwrap();
+    for args in [&["f.toml"][..], &["f.toml", "--adaptive", "0"][..]] {
+        let bad = render_in(dir.path(), args);
+        assert_eq!(bad.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8_lossy(&bad.stderr);
+        assert!(
+            stderr.contains("film.adaptive_error") && stderr.contains("--adaptive"),
+            "{stderr}"
+        );
+    }
+}
+
+#[test]
+fn sky_flags_take_visibility_linke_and_aerosol_type() {
+    let eval = |extra: &[&str]| {
+        let mut args = vec![
+            "sky",
+            "eval",
+            "--sun-zenith",
+            "40",
+            "--view-zenith",
+            "60",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        json(&args)
+    };
+    // 23 km: Koschmieder's β = 3.912/23 − 0.0116 km⁻¹ over 1.2 km, τ₅₅₀ = 0.190 (α 1.3),
+    // Preetham's T = (τ 0.55^1.3 + 0.04586) / 0.04608 = 2.89 (Preetham 1999 App. A.6).
+    let hazy = eval(&["--visibility", "23"]);
+    assert_near(num(&hazy, "turbidity"), 2.892, 0.005, "turbidity of 23 km");
+    let linke = eval(&["--linke", "4"]);
+    assert!(num(&linke, "turbidity") > 3.0, "{linke}");
+    // The aerosol type changes the atmosphere's sky (another phase function and ω).
+    let lum = |t: &str| {
+        num(
+            &eval(&["--model", "atmosphere", "--aerosol", t]),
+            "luminance_cd_m2",
+        )
+    };
+    let (continental, maritime) = (lum("continental"), lum("maritime"));
+    assert!(continental.is_finite() && maritime.is_finite());
+    assert!(
+        (continental - maritime).abs() > 1e-3 * continental,
+        "{continental} {maritime}"
+    );
+    for (args, words) in [
+        (
+            &["--turbidity", "3", "--visibility", "23"][..],
+            &["--visibility", "--turbidity"][..],
+        ),
+        (
+            &["--aod", "0.1", "--linke", "3"][..],
+            &["--linke", "--aod"][..],
+        ),
+        (&["--visibility", "0.5"][..], &["--visibility", "0.5"][..]),
+        (
+            &["--model", "atmosphere", "--aerosol", "dust"][..],
+            &["dust", "maritime"][..],
+        ),
+        (
+            &["--aerosol", "urban"][..],
+            &["preetham", "aerosol type"][..],
+        ),
+    ] {
+        let mut all = vec!["sky", "eval", "--sun-zenith", "40", "--view-zenith", "60"];
+        all.extend_from_slice(args);
+        let out = heliodon(&all);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        for w in words {
+            assert!(stderr.contains(w), "{args:?}: {stderr}");
+        }
+    }
+}
+
+#[test]
+fn scene_sky_takes_visibility_linke_and_aerosol_type() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = |sky: &str| still_scene().replace("model = \"preetham\"", sky);
+    std::fs::write(dir.path().join("f.toml"), scene("model = \"preetham\"")).unwrap();
+    render_json_in(dir.path(), &["f.toml", "-o", "plain.exr"]);
+    std::fs::write(
+        dir.path().join("f.toml"),
+        scene("model = \"preetham\"\n    visibility_km = 10"),
+    )
+    .unwrap();
+    render_json_in(dir.path(), &["f.toml", "-o", "hazy.exr"]);
+    let (plain, hazy) = (
+        read(&dir.path().join("plain.exr")),
+        read(&dir.path().join("hazy.exr")),
+    );
+    assert!(
+        plain.data() != hazy.data(),
+        "10 km visibility changed nothing"
+    );
+    std::fs::write(
+        dir.path().join("f.toml"),
+        scene("model = \"atmosphere\"\n    aerosol = \"desert\"\n    linke_turbidity = 3"),
+    )
+    .unwrap();
+    render_json_in(dir.path(), &["f.toml", "-o", "desert.exr"]);
+    for (sky, words) in [
+        (
+            "model = \"preetham\"\n    turbidity = 3\n    linke_turbidity = 3",
+            &["sky.linke_turbidity", "sky.turbidity"][..],
+        ),
+        (
+            "model = \"preetham\"\n    visibility_km = 0.5",
+            &["sky.visibility_km"][..],
+        ),
+        (
+            "model = \"atmosphere\"\n    aerosol = \"dust\"",
+            &["sky.aerosol", "dust", "continental"][..],
+        ),
+    ] {
+        std::fs::write(dir.path().join("f.toml"), scene(sky)).unwrap();
+        let out = render_in(dir.path(), &["f.toml"]);
+        assert_eq!(out.status.code(), Some(2), "{sky}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        for w in words {
+            assert!(stderr.contains(w), "{sky}: {stderr}");
+        }
+    }
 }

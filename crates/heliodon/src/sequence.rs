@@ -11,6 +11,7 @@
 //! | `out/day_0007_shadow.exr` | shadow matte, with holdouts only |
 //! | `out/day_0007.json` | the frame's record: fingerprint, layers, time, sun; written last |
 //! | `out/day_sheet.png`, `out/day_anim.png` | contact sheet and animated PNG of all frames |
+//! | `out/day.mp4` | H.264 video of all frames, the local time burnt into each |
 //!
 //! A frame is reused only when its record exists, its fingerprint — a SHA-256 of the heliodon
 //! version, the parsed scene, the bytes of every mesh and map it reads, the sampling
@@ -27,12 +28,15 @@ use heliodon_image::resize::downsample_to_width;
 use heliodon_image::{write_atomic, PngTransfer, RgbImage};
 use heliodon_render::integrator::RenderSettings;
 use heliodon_render::scene::description::ExposureMode;
+use heliodon_video::{Mp4Writer, MAX_HEIGHT, MAX_WIDTH, MIN_SIZE};
 use serde_json::json;
 use sha2::{Digest, Sha256};
 
 use crate::display::Meter;
 use crate::error::{failed, input, Error, Result};
-use crate::scene::{canonical, extension, read_bounded, FrameInfo, RenderOptions, Scene};
+use crate::scene::{
+    canonical, extension, read_bounded, FrameInfo, Refinement, RenderOptions, Scene,
+};
 use crate::spec::{FrameRange, Shard};
 
 /// Largest input file hashed into a fingerprint, bytes.
@@ -43,6 +47,9 @@ const SHEET_TILE_WIDTH: u32 = 240;
 
 /// Delay between animation frames, ms.
 const ANIMATION_DELAY_MS: u16 = 250;
+
+/// Frame rate of the video, frames per second: the animation's pace.
+const VIDEO_FPS: f64 = 1000.0 / ANIMATION_DELAY_MS as f64;
 
 /// What a sequence does beyond the scene file.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -95,6 +102,8 @@ pub struct FrameReport {
     pub seconds: f64,
     /// Samples discarded as not finite.
     pub discarded_samples: u64,
+    /// Mean samples a pixel took (fewer than the spp with adaptive sampling; 0 when reused).
+    pub mean_spp: f64,
     /// Direction towards the sun in the scene frame.
     pub sun_direction: Option<[f32; 3]>,
 }
@@ -106,6 +115,8 @@ pub struct Assembled {
     pub sheet: PathBuf,
     /// The animated PNG.
     pub animation: PathBuf,
+    /// The H.264 MP4 video.
+    pub video: PathBuf,
 }
 
 /// What a run did.
@@ -119,6 +130,8 @@ pub struct SequenceReport {
     pub assembled: Option<Assembled>,
     /// The sampling used.
     pub settings: RenderSettings,
+    /// The adaptive sampling and denoising used.
+    pub refinement: Refinement,
     /// Wall-clock time, s.
     pub seconds: f64,
 }
@@ -128,6 +141,7 @@ pub struct Sequence<'a> {
     scene: &'a Scene,
     options: SequenceOptions,
     settings: RenderSettings,
+    refinement: Refinement,
     output: PathBuf,
     linear_ext: String,
     selected: Vec<usize>,
@@ -141,6 +155,7 @@ impl<'a> Sequence<'a> {
     /// "Outputs") and that no output is one of the scene's inputs.
     pub fn new(scene: &'a Scene, options: SequenceOptions) -> Result<Sequence<'a>> {
         let settings = scene.settings(&options.render)?;
+        let refinement = scene.refinement(&options.render)?;
         let given = options.output.is_some();
         let mut output = options
             .output
@@ -179,6 +194,7 @@ impl<'a> Sequence<'a> {
             scene,
             options,
             settings,
+            refinement,
             output,
             linear_ext,
             selected,
@@ -232,6 +248,12 @@ impl<'a> Sequence<'a> {
     pub fn animation_path(&self) -> PathBuf {
         self.output
             .with_file_name(format!("{}_anim.png", stem(&self.output)))
+    }
+
+    /// The MP4 video.
+    pub fn mp4_path(&self) -> PathBuf {
+        self.output
+            .with_file_name(format!("{}.mp4", stem(&self.output)))
     }
 
     /// Every layer frame `index` writes, in the order written (the record comes after).
@@ -303,6 +325,7 @@ impl<'a> Sequence<'a> {
             .collect();
         outputs.push(self.sheet_path());
         outputs.push(self.animation_path());
+        outputs.push(self.mp4_path());
         for out in outputs {
             let c = canonical(&out);
             if let Some(clash) = inputs.iter().find(|i| **i == c) {
@@ -339,11 +362,12 @@ impl<'a> Sequence<'a> {
         let scene = self.scene;
         let time = scene.frames()[index].time.map(|t| t.to_rfc3339());
         let text = format!(
-            "heliodon {}\nscene {:?}\ninputs {}\nsettings {:?}\nexposure {:?} {:?} frames {}\noutput {}\nframe {index} {time:?}\n",
+            "heliodon {}\nscene {:?}\ninputs {}\nsettings {:?}\nrefinement {:?}\nexposure {:?} {:?} frames {}\noutput {}\nframe {index} {time:?}\n",
             env!("CARGO_PKG_VERSION"),
             scene.description(),
             self.inputs_digest,
             self.settings,
+            self.refinement,
             self.mode,
             self.ev100,
             scene.frames().len(),
@@ -390,9 +414,9 @@ impl<'a> Sequence<'a> {
             spp: self.settings.spp.min(4),
             ..self.settings
         };
-        let frame = self
-            .scene
-            .render_with(brightest, &meter_settings, &|_| {})?;
+        let frame =
+            self.scene
+                .render_with(brightest, &meter_settings, &Refinement::default(), &|_| {})?;
         Ok(Some(Meter::of(&frame.radiance)))
     }
 
@@ -425,6 +449,7 @@ impl<'a> Sequence<'a> {
                     reused: true,
                     seconds: 0.0,
                     discarded_samples: 0,
+                    mean_spp: 0.0,
                     sun_direction: None,
                 });
                 continue;
@@ -432,7 +457,9 @@ impl<'a> Sequence<'a> {
             let t0 = Instant::now();
             let frame = self
                 .scene
-                .render_with(index, &self.settings, &|_| progress(Progress::Row))?;
+                .render_with(index, &self.settings, &self.refinement, &|_| {
+                    progress(Progress::Row)
+                })?;
             let seconds = t0.elapsed().as_secs_f64();
             self.write_frame(index, &frame, exposure.as_ref())?;
             progress(Progress::FrameDone { index });
@@ -442,6 +469,7 @@ impl<'a> Sequence<'a> {
                 reused: false,
                 seconds,
                 discarded_samples: frame.discarded_samples,
+                mean_spp: frame.mean_spp,
                 sun_direction: frame.sun_direction,
             });
         }
@@ -456,6 +484,7 @@ impl<'a> Sequence<'a> {
             exposure,
             assembled,
             settings: self.settings,
+            refinement: self.refinement,
             seconds: started.elapsed().as_secs_f64(),
         })
     }
@@ -526,6 +555,9 @@ impl<'a> Sequence<'a> {
             "width": self.settings.width,
             "height": self.settings.height,
             "spp": self.settings.spp,
+            "mean_spp": frame.mean_spp,
+            "denoised": self.refinement.denoise,
+            "adaptive_error": self.refinement.adaptive.map(|a| a.relative_error),
             "exposure_ev100": exposure.map(Meter::ev100),
             "sun_direction": frame.sun_direction,
             "discarded_samples": frame.discarded_samples,
@@ -539,8 +571,8 @@ impl<'a> Sequence<'a> {
         .map_err(|e| failed(&record, e))
     }
 
-    /// Makes the contact sheet and the animated PNG from the frames on disk; every frame
-    /// must be current.
+    /// Makes the contact sheet, the animated PNG and the MP4 from the frames on disk; every
+    /// frame must be current.
     pub fn assemble(&self) -> Result<Assembled> {
         let count = self.scene.frames().len();
         if let Some(stale) = (0..count).find(|&i| !self.is_current(i)) {
@@ -564,8 +596,9 @@ impl<'a> Sequence<'a> {
             .collect::<Result<_>>()?;
         let animation = self.animation_path();
         write_apng(&animation, &frames, ANIMATION_DELAY_MS).map_err(|e| failed(&animation, e))?;
-        // A video of the same frames would be written here, beside the APNG.
         let labels: Vec<String> = self.scene.frames().iter().map(FrameInfo::label).collect();
+        let video = self.mp4_path();
+        write_video(&video, &frames, &labels).map_err(|e| failed(&video, e))?;
         let thumbs: Vec<RgbImage> = frames
             .iter()
             .map(|f| downsample_to_width(f, SHEET_TILE_WIDTH))
@@ -580,8 +613,70 @@ impl<'a> Sequence<'a> {
             .map_err(|e| Error::Failed(format!("contact sheet: {e}")))?;
         let sheet = self.sheet_path();
         write_png(&sheet, &sheet_image, Default::default()).map_err(|e| failed(&sheet, e))?;
-        Ok(Assembled { sheet, animation })
+        Ok(Assembled {
+            sheet,
+            animation,
+            video,
+        })
     }
+}
+
+/// Writes `frames` (display-referred, all one size) as an MP4 at [`VIDEO_FPS`], each with
+/// its label burnt in. Frames below the encoder's [`MIN_SIZE`] are enlarged by whole pixel
+/// repeats (so the label stays legible and nothing is invented); frames above
+/// [`MAX_WIDTH`] × [`MAX_HEIGHT`] are downsampled to fit.
+fn write_video(
+    path: &Path,
+    frames: &[RgbImage],
+    labels: &[String],
+) -> std::result::Result<(), heliodon_video::VideoError> {
+    let fit = |frame: &RgbImage| {
+        let (w, h) = (frame.width(), frame.height());
+        let factor = MIN_SIZE.div_ceil(w.min(h).max(1)).max(1);
+        if factor > 1 {
+            return enlarge(frame, factor);
+        }
+        let scale = (f64::from(MAX_WIDTH) / f64::from(w)).min(f64::from(MAX_HEIGHT) / f64::from(h));
+        if scale < 1.0 {
+            return downsample_to_width(frame, (f64::from(w) * scale).floor() as u32);
+        }
+        frame.clone()
+    };
+    let mut writer = None;
+    for (frame, label) in frames.iter().zip(labels) {
+        let fitted = fit(frame);
+        let video = match &mut writer {
+            Some(w) => w,
+            None => writer.insert(Mp4Writer::create(
+                path,
+                fitted.width(),
+                fitted.height(),
+                VIDEO_FPS,
+            )?),
+        };
+        video.push_frame(&fitted, label)?;
+    }
+    match writer {
+        Some(w) => w.finish().map(|_| ()),
+        None => Err(heliodon_video::VideoError::NoFrames),
+    }
+}
+
+/// `image` with every pixel repeated `factor` × `factor` times.
+fn enlarge(image: &RgbImage, factor: u32) -> RgbImage {
+    let (w, h) = (image.width(), image.height());
+    let mut out = RgbImage::new(w * factor, h * factor);
+    let src = image.data();
+    let width_out = (w * factor) as usize;
+    for (i, px) in out.data_mut().chunks_exact_mut(3).enumerate() {
+        let (x, y) = (
+            i % width_out / factor as usize,
+            i / width_out / factor as usize,
+        );
+        let j = (y * w as usize + x) * 3;
+        px.copy_from_slice(&src[j..j + 3]);
+    }
+    out
 }
 
 /// The output's file stem.

@@ -47,6 +47,8 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             lecture_estimator: args.lecture_estimator,
             terminator_fix: !args.no_terminator_fix,
             preview: args.preview,
+            denoise: args.denoise,
+            adaptive_error: args.adaptive,
         },
         frames,
         shard,
@@ -66,12 +68,14 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             return print_json(&json!({
                 "sheet": made.sheet.display().to_string(),
                 "animation": made.animation.display().to_string(),
+                "video": made.video.display().to_string(),
             }));
         }
         eprintln!(
-            "assembled {} and {}",
+            "assembled {}, {} and {}",
             made.sheet.display(),
-            made.animation.display()
+            made.animation.display(),
+            made.video.display()
         );
         return Ok(());
     }
@@ -93,6 +97,8 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             "width": s.width,
             "height": s.height,
             "spp": s.spp,
+            "denoise": report.refinement.denoise,
+            "adaptive_error": report.refinement.adaptive.map(|a| a.relative_error),
             "max_depth": s.max_depth,
             "shard": shard.map(|s| s.to_string()),
             "exposure_ev100": report.exposure.map(|m| m.ev100()),
@@ -102,11 +108,13 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
                 "sun_direction": f.sun_direction,
                 "seconds": f.seconds,
                 "discarded_samples": f.discarded_samples,
+                "mean_spp": f.mean_spp,
                 "output": f.png.display().to_string(),
             })).collect::<Vec<_>>(),
             "frames_reused": reused,
             "sheet": report.assembled.as_ref().map(|a| a.sheet.display().to_string()),
             "animation": report.assembled.as_ref().map(|a| a.animation.display().to_string()),
+            "video": report.assembled.as_ref().map(|a| a.video.display().to_string()),
             "seconds": report.seconds,
         }))
     } else {
@@ -125,9 +133,10 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         );
         if let Some(a) = &report.assembled {
             eprintln!(
-                "sheet {}, animation {}",
+                "sheet {}, animation {}, video {}",
                 a.sheet.display(),
-                a.animation.display()
+                a.animation.display(),
+                a.video.display()
             );
         }
         Ok(())

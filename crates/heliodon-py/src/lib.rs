@@ -1,0 +1,415 @@
+//! `heliodon._heliodon`: the compiled half of the `heliodon` Python package.
+//!
+//! Thin bindings over the application library (`heliodon`) and the lower crates: each
+//! function takes flat, already-broadcast numpy arrays (the pure-Python package in
+//! `python/heliodon` does the broadcasting, the datetime conversion and the pandas wrapping),
+//! releases the GIL for the work, and maps errors to `ValueError` (bad input, the CLI's
+//! one-line message) or `OSError` (files). Nothing here prints.
+
+use std::path::Path;
+
+use chrono::{DateTime, FixedOffset};
+use glam::DVec3;
+use heliodon::place::{parse_date, parse_utc_offset};
+use heliodon::{Place, RenderOptions, Scene, SunEvent};
+use heliodon_image::{
+    codec::{read_with, write, ReadOptions, WriteOptions},
+    ImageError, Limits, Operator, RgbImage, ToneMapper,
+};
+use heliodon_sky::atmosphere::AtmosphereOverrides;
+use heliodon_sky::sun::{default_delta_t_s, position, Algorithm, Observer};
+use heliodon_sky::{SkyModel, SkyModelKind, SkyParams};
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{PyReadonlyArray3, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyOSError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rayon::prelude::*;
+
+/// A `ValueError` carrying `message` unchanged (the CLI's one-line message).
+fn value_error(message: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(message.to_string())
+}
+
+/// The facade's error: bad input → `ValueError`, a failure while working (files) → `OSError`.
+fn facade_error(err: heliodon::Error) -> PyErr {
+    match err {
+        heliodon::Error::Input(message) => PyValueError::new_err(message),
+        heliodon::Error::Failed(message) => PyOSError::new_err(message),
+    }
+}
+
+/// An image error naming `path`: file-system trouble → `OSError`, anything about the data or
+/// the request → `ValueError`.
+fn image_error(path: &Path, err: ImageError) -> PyErr {
+    let message = format!("{}: {err}", path.display());
+    match err {
+        ImageError::Io(_) | ImageError::File(_) => PyOSError::new_err(message),
+        _ => PyValueError::new_err(message),
+    }
+}
+
+/// Nanoseconds since 1970-01-01T00:00:00 UTC as a UTC time; `None` for numpy's NaT.
+fn utc_from_ns(ns: i64) -> Option<DateTime<FixedOffset>> {
+    if ns == i64::MIN {
+        return None;
+    }
+    Some(DateTime::from_timestamp_nanos(ns).fixed_offset())
+}
+
+/// One sun position: (zenith, apparent zenith, azimuth, declination), degrees.
+type Angles = [f64; 4];
+
+/// The sun's position at each time (ns since the epoch, UTC) for each observer, degrees.
+#[allow(clippy::too_many_arguments)]
+fn positions(
+    times_ns: &[i64],
+    latitude: &[f64],
+    longitude: &[f64],
+    elevation: &[f64],
+    pressure: &[f64],
+    temperature: &[f64],
+    delta_t: Option<&[f64]>,
+    algorithm: Algorithm,
+) -> Result<Vec<Angles>, String> {
+    (0..times_ns.len())
+        .into_par_iter()
+        .map(|i| {
+            let time =
+                utc_from_ns(times_ns[i]).ok_or_else(|| format!("times[{i}] is NaT (no time)"))?;
+            let observer = Observer::new(latitude[i].to_radians(), longitude[i].to_radians())
+                .and_then(|o| o.with_elevation_m(elevation[i]))
+                .and_then(|o| o.with_pressure_hpa(pressure[i]))
+                .and_then(|o| o.with_temperature_c(temperature[i]))
+                .map_err(|e| e.to_string())?;
+            let dt = delta_t.map_or_else(|| default_delta_t_s(time), |d| d[i]);
+            let sun = position(algorithm, &observer, time, dt).map_err(|e| e.to_string())?;
+            Ok([
+                sun.zenith.to_degrees(),
+                sun.apparent_zenith.to_degrees(),
+                sun.azimuth.to_degrees(),
+                sun.declination.to_degrees(),
+            ])
+        })
+        .collect()
+}
+
+/// Sun positions for flat, equally long arrays: returns (zenith, apparent_zenith, azimuth,
+/// declination) in degrees.
+#[pyfunction]
+#[pyo3(signature = (times_ns, latitude, longitude, elevation, pressure, temperature, delta_t, algorithm))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn sun_position<'py>(
+    py: Python<'py>,
+    times_ns: PyReadonlyArray1<'py, i64>,
+    latitude: PyReadonlyArray1<'py, f64>,
+    longitude: PyReadonlyArray1<'py, f64>,
+    elevation: PyReadonlyArray1<'py, f64>,
+    pressure: PyReadonlyArray1<'py, f64>,
+    temperature: PyReadonlyArray1<'py, f64>,
+    delta_t: Option<PyReadonlyArray1<'py, f64>>,
+    algorithm: &str,
+) -> PyResult<(
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+)> {
+    let algorithm: Algorithm = algorithm.parse().map_err(value_error)?;
+    let n = times_ns.len();
+    let inputs = [&latitude, &longitude, &elevation, &pressure, &temperature];
+    if inputs.iter().any(|a| a.len() != n) || delta_t.as_ref().is_some_and(|d| d.len() != n) {
+        return Err(value_error("sun_position: arrays of different lengths"));
+    }
+    let (t, la, lo) = (times_ns.as_slice()?, latitude.as_slice()?, longitude.as_slice()?);
+    let (el, pr, te) = (elevation.as_slice()?, pressure.as_slice()?, temperature.as_slice()?);
+    let dt = delta_t.as_ref().map(|d| d.as_slice()).transpose()?;
+    let angles = py
+        .detach(|| positions(t, la, lo, el, pr, te, dt, algorithm))
+        .map_err(value_error)?;
+    let column = |k: usize| angles.iter().map(|a| a[k]).collect::<Vec<f64>>();
+    Ok((
+        column(0).into_pyarray(py),
+        column(1).into_pyarray(py),
+        column(2).into_pyarray(py),
+        column(3).into_pyarray(py),
+    ))
+}
+
+/// The named moments of `date` (YYYY-MM-DD) at a place: a dict from event name to an ISO 8601
+/// local time (rounded to the second, as `heliodon sun times --json`) or `None`, plus
+/// `polar_day` and `polar_night`.
+#[pyfunction]
+#[pyo3(signature = (date, latitude, longitude, utc_offset, elevation))]
+fn sun_times<'py>(
+    py: Python<'py>,
+    date: &str,
+    latitude: f64,
+    longitude: f64,
+    utc_offset: &str,
+    elevation: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    use chrono::SubsecRound;
+    let place = Place::new(latitude, longitude)
+        .and_then(|p| p.with_elevation_m(elevation))
+        .map_err(facade_error)?
+        .with_utc_offset(parse_utc_offset(utc_offset).map_err(facade_error)?);
+    let date = parse_date(date).map_err(facade_error)?;
+    let times = py
+        .detach(|| place.sun_times(date))
+        .map_err(facade_error)?;
+    let report = PyDict::new(py);
+    for event in SunEvent::ALL {
+        let when = times
+            .get(event)
+            .map(|t| t.round_subsecs(0).to_rfc3339());
+        report.set_item(event.name(), when)?;
+    }
+    report.set_item("polar_day", times.polar_day)?;
+    report.set_item("polar_night", times.polar_night)?;
+    Ok(report)
+}
+
+/// A unit vector from three components, or an error naming `what`.
+fn unit_vector(what: &str, v: [f64; 3]) -> Result<DVec3, String> {
+    let d = DVec3::from_array(v);
+    if !d.is_finite() || (d.length() - 1.0).abs() > 1e-3 {
+        return Err(format!(
+            "{what} ({}, {}, {}) is not a unit vector (|d| must be 1 ± 0.001)",
+            v[0], v[1], v[2]
+        ));
+    }
+    Ok(d.normalize())
+}
+
+/// Builds a sky model by name for a sun direction and its parameters.
+fn build_sky(
+    model: &str,
+    sun: [f64; 3],
+    turbidity: f64,
+    albedo: f64,
+    overrides: AtmosphereOverrides,
+) -> Result<Box<dyn SkyModel>, String> {
+    let kind: SkyModelKind = model.parse().map_err(|e: heliodon_sky::SkyError| e.to_string())?;
+    let params = SkyParams {
+        sun_direction: unit_vector("sun direction", sun)?,
+        turbidity,
+        ground_albedo: albedo,
+    };
+    kind.build_with(&params, &overrides)
+        .map_err(|e| e.to_string())
+}
+
+/// Linear Rec.709 sky radiance (W·m⁻²·sr⁻¹, float32, (N, 3)) along N world-frame unit
+/// vectors, without the solar disk.
+#[pyfunction]
+#[pyo3(signature = (model, sun, directions, turbidity, albedo, aod=None, angstrom=None, ozone_du=None, altitude_m=None))]
+#[allow(clippy::too_many_arguments)]
+fn sky_radiance<'py>(
+    py: Python<'py>,
+    model: &str,
+    sun: [f64; 3],
+    directions: PyReadonlyArray2<'py, f64>,
+    turbidity: f64,
+    albedo: f64,
+    aod: Option<f64>,
+    angstrom: Option<f64>,
+    ozone_du: Option<f64>,
+    altitude_m: Option<f64>,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    if directions.shape()[1] != 3 {
+        return Err(value_error(format!(
+            "directions must have shape (N, 3), not {:?}",
+            directions.shape()
+        )));
+    }
+    let overrides = AtmosphereOverrides {
+        aerosol_optical_depth_550: aod,
+        angstrom_exponent: angstrom,
+        ozone_column_du: ozone_du,
+        observer_altitude_m: altitude_m,
+    };
+    let dirs = directions.as_slice()?;
+    let rgb = py
+        .detach(|| -> Result<Vec<f32>, String> {
+            let sky = build_sky(model, sun, turbidity, albedo, overrides)?;
+            let rows: Vec<[f32; 3]> = dirs
+                .par_chunks_exact(3)
+                .enumerate()
+                .map(|(i, d)| {
+                    let view = unit_vector(&format!("directions[{i}]"), [d[0], d[1], d[2]])?;
+                    Ok(sky.rgb_radiance(view).map(|c| c as f32))
+                })
+                .collect::<Result<_, String>>()?;
+            Ok(rows.into_iter().flatten().collect())
+        })
+        .map_err(value_error)?;
+    let n = rgb.len() / 3;
+    let array = Array2::from_shape_vec((n, 3), rgb).map_err(value_error)?;
+    Ok(array.into_pyarray(py))
+}
+
+/// An (H, W, 3) float32 array from an image.
+fn image_array<'py>(py: Python<'py>, image: RgbImage) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    let array = Array3::from_shape_vec((h, w, 3), image.into_vec()).map_err(value_error)?;
+    Ok(array.into_pyarray(py))
+}
+
+/// An image from an (H, W, 3) float32 array.
+fn array_image(array: &PyReadonlyArray3<'_, f32>) -> PyResult<RgbImage> {
+    let shape = array.shape();
+    if shape[2] != 3 {
+        return Err(value_error(format!(
+            "image arrays must have shape (H, W, 3), not {shape:?}"
+        )));
+    }
+    let (h, w) = (u32::try_from(shape[0]), u32::try_from(shape[1]));
+    let (Ok(h), Ok(w)) = (h, w) else {
+        return Err(value_error(format!("image of shape {shape:?} is too large")));
+    };
+    RgbImage::from_vec(w, h, array.as_slice()?.to_vec()).map_err(value_error)
+}
+
+/// Reads an image (format from the extension), linear: ((H, W, 3) float32, metadata dict with
+/// `format`, `width`, `height` and the header's description).
+#[pyfunction]
+fn image_read<'py>(
+    py: Python<'py>,
+    path: std::path::PathBuf,
+) -> PyResult<(Bound<'py, PyArray3<f32>>, Bound<'py, PyDict>)> {
+    let decoded = py
+        .detach(|| read_with(&path, &Limits::default(), &ReadOptions::default()))
+        .map_err(|e| image_error(&path, e))?;
+    let metadata = PyDict::new(py);
+    let format = heliodon_image::Format::from_path(&path).map_err(|e| image_error(&path, e))?;
+    metadata.set_item("format", format.name())?;
+    metadata.set_item("width", decoded.image.width())?;
+    metadata.set_item("height", decoded.image.height())?;
+    let header = PyDict::new(py);
+    for (key, value) in heliodon_image::describe_metadata(&decoded.metadata) {
+        header.set_item(key, value)?;
+    }
+    metadata.set_item("header", header)?;
+    Ok((image_array(py, decoded.image)?, metadata))
+}
+
+/// Writes a linear (H, W, 3) float32 image atomically, the format from the extension.
+#[pyfunction]
+fn image_write(
+    py: Python<'_>,
+    path: std::path::PathBuf,
+    array: PyReadonlyArray3<'_, f32>,
+) -> PyResult<()> {
+    let image = array_image(&array)?;
+    py.detach(|| write(&path, &image, &WriteOptions::default()))
+        .map_err(|e| image_error(&path, e))
+}
+
+/// Tone maps a linear (H, W, 3) float32 image with a named operator and `(key, value)`
+/// parameters (the CLI's `--param key=value`): display values in [0, 1], transfer-encoded.
+#[pyfunction]
+fn tonemap<'py>(
+    py: Python<'py>,
+    array: PyReadonlyArray3<'py, f32>,
+    operator: &str,
+    params: Vec<(String, String)>,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let pairs: Vec<(&str, &str)> = params
+        .iter()
+        .map(|(k, v)| (k.as_str(), v.as_str()))
+        .collect();
+    let op = Operator::from_name_and_params(operator, &pairs).map_err(value_error)?;
+    let image = array_image(&array)?;
+    let mapped = py.detach(|| op.map(&image));
+    image_array(py, mapped)
+}
+
+/// Renders one frame of a scene (a file, or TOML text with relative paths resolved against
+/// `base`): (radiance (H, W, 3) float32 W·m⁻²·sr⁻¹, alpha (H, W) float32, metadata dict).
+#[pyfunction]
+#[pyo3(signature = (scene, is_path, base, frame=None, spp=None, seed=None, threads=None))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn render<'py>(
+    py: Python<'py>,
+    scene: &str,
+    is_path: bool,
+    base: &str,
+    frame: Option<usize>,
+    spp: Option<u32>,
+    seed: Option<u64>,
+    threads: Option<usize>,
+) -> PyResult<(
+    Bound<'py, PyArray3<f32>>,
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyDict>,
+)> {
+    if let Some(n) = threads {
+        if n == 0 || n > 1024 {
+            return Err(value_error(format!("threads {n} is outside [1, 1024]")));
+        }
+    }
+    let result = py.detach(move || -> PyResult<_> {
+        let scene = if is_path {
+            Scene::load(&scene)
+        } else {
+            Scene::from_toml_str(&scene, base)
+        }
+        .map_err(facade_error)?;
+        let count = scene.frames().len();
+        let index = frame.unwrap_or(0);
+        if index >= count {
+            return Err(value_error(format!(
+                "frame {index} is outside the scene's {count} frame(s) [0, {}]",
+                count.saturating_sub(1)
+            )));
+        }
+        let options = RenderOptions {
+            spp,
+            seed,
+            ..RenderOptions::default()
+        };
+        let run = || scene.render_frame(index, &options).map_err(facade_error);
+        let frame = match threads {
+            Some(n) => rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| PyOSError::new_err(format!("thread pool: {e}")))?
+                .install(run)?,
+            None => run()?,
+        };
+        let settings = scene.settings(&options).map_err(facade_error)?;
+        Ok((frame, settings.spp, settings.seed))
+    })?;
+    let (frame, spp, seed) = result;
+    let metadata = PyDict::new(py);
+    metadata.set_item("frame", frame.info.index)?;
+    metadata.set_item("time", frame.info.time.map(|t| t.to_rfc3339()))?;
+    metadata.set_item("sun_direction", frame.sun_direction)?;
+    metadata.set_item("spp", spp)?;
+    metadata.set_item("seed", seed)?;
+    metadata.set_item("discarded_samples", frame.discarded_samples)?;
+    let (w, h) = (frame.alpha.width() as usize, frame.alpha.height() as usize);
+    let alpha: Vec<f32> = frame.alpha.data().iter().step_by(3).copied().collect();
+    let alpha = Array2::from_shape_vec((h, w), alpha).map_err(value_error)?;
+    Ok((
+        image_array(py, frame.radiance)?,
+        alpha.into_pyarray(py),
+        metadata,
+    ))
+}
+
+/// The compiled module; the `heliodon` package re-exports it with documentation.
+#[pymodule]
+fn _heliodon(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(sun_position, m)?)?;
+    m.add_function(wrap_pyfunction!(sun_times, m)?)?;
+    m.add_function(wrap_pyfunction!(sky_radiance, m)?)?;
+    m.add_function(wrap_pyfunction!(image_read, m)?)?;
+    m.add_function(wrap_pyfunction!(image_write, m)?)?;
+    m.add_function(wrap_pyfunction!(tonemap, m)?)?;
+    m.add_function(wrap_pyfunction!(render, m)?)?;
+    Ok(())
+}

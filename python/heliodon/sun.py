@@ -1,0 +1,175 @@
+"""heliodon.sun: where the sun is, vectorised, and when it rises and sets.
+
+Positions come from NREL SPA (Reda & Andreas 2004, ±0.0003° for years −2000…6000) or the
+lecture's formulas (Preetham et al. 1999, App. A.6), computed in Rust over all cores with the
+GIL released. Column names and meanings follow ``pvlib.solarposition.spa_python`` so the
+result drops into pvlib code.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+from typing import Any, Dict, Optional, Union
+
+import numpy as np
+
+from . import _heliodon
+
+#: The columns :func:`position` returns, in order (pvlib's names, degrees).
+COLUMNS = (
+    "apparent_zenith",
+    "zenith",
+    "apparent_elevation",
+    "elevation",
+    "azimuth",
+    "declination",
+)
+
+
+def _pandas_index(times: Any) -> Any:
+    """``times`` if it is a pandas DatetimeIndex (without importing pandas otherwise)."""
+    pd = __import__("sys").modules.get("pandas")
+    if pd is not None and isinstance(times, pd.DatetimeIndex):
+        return times
+    return None
+
+
+def _utc_ns(times: Any) -> np.ndarray:
+    """Nanoseconds since 1970-01-01 UTC (int64; NaT stays NaT's value) of any time input."""
+    index = _pandas_index(times)
+    if index is not None:
+        if index.tz is not None:
+            index = index.tz_convert("UTC").tz_localize(None)
+        return np.asarray(index.to_numpy(dtype="datetime64[ns]")).view(np.int64)
+    if isinstance(times, _dt.datetime):
+        times = [times]
+        scalar = True
+    else:
+        scalar = False
+    if isinstance(times, (list, tuple)):
+        utc = [
+            t.astimezone(_dt.timezone.utc).replace(tzinfo=None)
+            if isinstance(t, _dt.datetime) and t.tzinfo is not None
+            else t
+            for t in times
+        ]
+        array = np.array(utc, dtype="datetime64[ns]")
+        return array[0].reshape(()).view(np.int64) if scalar else array.view(np.int64)
+    array = np.asarray(times)
+    if not np.issubdtype(array.dtype, np.datetime64):
+        raise ValueError(
+            f"times must be numpy datetime64 values, datetimes or a pandas DatetimeIndex, "
+            f"not {array.dtype}"
+        )
+    return array.astype("datetime64[ns]").view(np.int64)
+
+
+def position(
+    times: Any,
+    latitude: Any,
+    longitude: Any,
+    *,
+    elevation: Any = 0.0,
+    pressure: Any = 1013.25,
+    temperature: Any = 12.0,
+    delta_t: Optional[Any] = None,
+    algorithm: str = "spa",
+) -> Any:
+    """The sun's position at each time and place.
+
+    Args:
+        times: a numpy ``datetime64`` array (naive values are UTC), a pandas
+            ``DatetimeIndex`` (tz-aware, or naive = UTC), a datetime or a list of
+            datetimes (tz-aware, or naive = UTC).
+        latitude: geodetic latitude, degrees north, in [−90, 90]; scalar or array
+            broadcasting against ``times``.
+        longitude: longitude, degrees **east**, in [−180, 180]; broadcasts.
+        elevation: observer height above sea level, m (SPA's parallax); broadcasts.
+        pressure: air pressure, hPa, in (0, 2000] (refraction only); broadcasts.
+        temperature: air temperature, °C, in (−273, 100] (refraction only); broadcasts.
+        delta_t: ΔT = TT − UT1, seconds; ``None`` estimates it for each time
+            (Espenak & Meeus 2006, refitted to IERS data; ≈ 69 s in 2025).
+        algorithm: ``"spa"`` (NREL SPA) or ``"lecture"`` (Preetham et al. 1999, App. A.6).
+
+    Returns:
+        With a ``DatetimeIndex``: a pandas DataFrame on that index. Otherwise a dict of
+        float64 arrays of the broadcast shape. Columns (degrees): ``apparent_zenith``
+        (refracted), ``zenith`` (true, topocentric), ``apparent_elevation``, ``elevation``
+        (90° − the zeniths), ``azimuth`` (clockwise from North, [0, 360)),
+        ``declination`` (geocentric for SPA). pvlib's ``equation_of_time`` is not
+        computed yet.
+
+    Raises:
+        ValueError: an input out of range, NaT, or an unknown algorithm (the CLI's message).
+    """
+    index = _pandas_index(times)
+    ns = _utc_ns(times)
+    arrays = [ns, latitude, longitude, elevation, pressure, temperature]
+    if delta_t is not None:
+        arrays.append(delta_t)
+    arrays = [np.asarray(a) for a in arrays]
+    try:
+        shape = np.broadcast_shapes(*(a.shape for a in arrays))
+    except ValueError as err:
+        raise ValueError(f"times, latitude, longitude and the rest do not broadcast: {err}")
+    flat = [np.ascontiguousarray(np.broadcast_to(a, shape).ravel()) for a in arrays]
+    flat = [flat[0].astype(np.int64)] + [a.astype(np.float64) for a in flat[1:]]
+    dt = flat[6] if delta_t is not None else None
+    zenith, apparent_zenith, azimuth, declination = _heliodon.sun_position(
+        flat[0], flat[1], flat[2], flat[3], flat[4], flat[5], dt, algorithm
+    )
+    columns = {
+        "apparent_zenith": apparent_zenith,
+        "zenith": zenith,
+        "apparent_elevation": 90.0 - apparent_zenith,
+        "elevation": 90.0 - zenith,
+        "azimuth": azimuth,
+        "declination": declination,
+    }
+    columns = {k: v.reshape(shape) for k, v in columns.items()}
+    if index is not None:
+        import pandas as pd
+
+        if shape != (len(index),):
+            raise ValueError(
+                f"with a DatetimeIndex of {len(index)} times, latitude and longitude must "
+                f"broadcast to ({len(index)},), not {shape}"
+            )
+        return pd.DataFrame(columns, index=index)
+    return columns
+
+
+def times(
+    date: Union[str, _dt.date],
+    latitude: float,
+    longitude: float,
+    utc_offset: str = "+00:00",
+    *,
+    elevation: float = 0.0,
+) -> Dict[str, Any]:
+    """The named moments of one civil day at a place (NREL SPA positions).
+
+    Args:
+        date: the local date (``datetime.date`` or ``"YYYY-MM-DD"``).
+        latitude: degrees north, in [−90, 90].
+        longitude: degrees east, in [−180, 180].
+        utc_offset: the local clock's offset from UTC, ``"+01:00"`` style.
+        elevation: observer height above sea level, m.
+
+    Returns:
+        ``sunrise``, ``sunset`` (upper limb on the refracted horizon), ``solar_noon``,
+        ``civil_dawn``/``civil_dusk`` (centre at −6°), ``nautical_…`` (−12°),
+        ``astronomical_…`` (−18°): tz-aware datetimes at ``utc_offset`` rounded to the
+        second (as ``heliodon sun times --json``), or None where the day lacks the event;
+        and ``polar_day``, ``polar_night`` (bool).
+
+    Raises:
+        ValueError: a date, offset, latitude or longitude out of range (the CLI's message).
+    """
+    if isinstance(date, _dt.datetime):
+        date = date.date()
+    text = date.isoformat() if isinstance(date, _dt.date) else str(date)
+    report = _heliodon.sun_times(text, float(latitude), float(longitude), utc_offset, float(elevation))
+    return {
+        k: (_dt.datetime.fromisoformat(v) if isinstance(v, str) else v) for k, v in report.items()
+    }

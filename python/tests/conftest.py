@@ -1,0 +1,23 @@
+"""Shared fixtures: the repository root and the `heliodon` command-line binary."""
+
+import os
+import pathlib
+import shutil
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="session")
+def cli() -> str:
+    """The `heliodon` binary: $HELIODON_CLI, else target/{release,debug}/heliodon (built by
+    `cargo test --workspace` / `cargo build -p heliodon-cli`), else one on the PATH."""
+    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    candidates = [os.environ.get("HELIODON_CLI")]
+    candidates += [str(target / p / "heliodon") for p in ("release", "debug")]
+    candidates.append(shutil.which("heliodon"))
+    for c in candidates:
+        if c and os.path.isfile(c) and os.access(c, os.X_OK):
+            return c
+    pytest.fail("no heliodon binary: run `cargo build -p heliodon-cli` or set HELIODON_CLI")

@@ -122,8 +122,16 @@ fn sun_position<'py>(
     if inputs.iter().any(|a| a.len() != n) || delta_t.as_ref().is_some_and(|d| d.len() != n) {
         return Err(value_error("sun_position: arrays of different lengths"));
     }
-    let (t, la, lo) = (times_ns.as_slice()?, latitude.as_slice()?, longitude.as_slice()?);
-    let (el, pr, te) = (elevation.as_slice()?, pressure.as_slice()?, temperature.as_slice()?);
+    let (t, la, lo) = (
+        times_ns.as_slice()?,
+        latitude.as_slice()?,
+        longitude.as_slice()?,
+    );
+    let (el, pr, te) = (
+        elevation.as_slice()?,
+        pressure.as_slice()?,
+        temperature.as_slice()?,
+    );
     let dt = delta_t.as_ref().map(|d| d.as_slice()).transpose()?;
     let angles = py
         .detach(|| positions(t, la, lo, el, pr, te, dt, algorithm))
@@ -156,14 +164,10 @@ fn sun_times<'py>(
         .map_err(facade_error)?
         .with_utc_offset(parse_utc_offset(utc_offset).map_err(facade_error)?);
     let date = parse_date(date).map_err(facade_error)?;
-    let times = py
-        .detach(|| place.sun_times(date))
-        .map_err(facade_error)?;
+    let times = py.detach(|| place.sun_times(date)).map_err(facade_error)?;
     let report = PyDict::new(py);
     for event in SunEvent::ALL {
-        let when = times
-            .get(event)
-            .map(|t| t.round_subsecs(0).to_rfc3339());
+        let when = times.get(event).map(|t| t.round_subsecs(0).to_rfc3339());
         report.set_item(event.name(), when)?;
     }
     report.set_item("polar_day", times.polar_day)?;
@@ -191,7 +195,9 @@ fn build_sky(
     albedo: f64,
     overrides: AtmosphereOverrides,
 ) -> Result<Box<dyn SkyModel>, String> {
-    let kind: SkyModelKind = model.parse().map_err(|e: heliodon_sky::SkyError| e.to_string())?;
+    let kind: SkyModelKind = model
+        .parse()
+        .map_err(|e: heliodon_sky::SkyError| e.to_string())?;
     let params = SkyParams {
         sun_direction: unit_vector("sun direction", sun)?,
         turbidity,
@@ -267,7 +273,9 @@ fn array_image(array: &PyReadonlyArray3<'_, f32>) -> PyResult<RgbImage> {
     }
     let (h, w) = (u32::try_from(shape[0]), u32::try_from(shape[1]));
     let (Ok(h), Ok(w)) = (h, w) else {
-        return Err(value_error(format!("image of shape {shape:?} is too large")));
+        return Err(value_error(format!(
+            "image of shape {shape:?} is too large"
+        )));
     };
     RgbImage::from_vec(w, h, array.as_slice()?.to_vec()).map_err(value_error)
 }
@@ -352,9 +360,9 @@ fn render<'py>(
     }
     let result = py.detach(move || -> PyResult<_> {
         let scene = if is_path {
-            Scene::load(&scene)
+            Scene::load(scene)
         } else {
-            Scene::from_toml_str(&scene, base)
+            Scene::from_toml_str(scene, base)
         }
         .map_err(facade_error)?;
         let count = scene.frames().len();

@@ -88,7 +88,8 @@ def position(
         pressure: air pressure, hPa, in (0, 2000] (refraction only); broadcasts.
         temperature: air temperature, °C, in (−273, 100] (refraction only); broadcasts.
         delta_t: ΔT = TT − UT1, seconds; ``None`` estimates it for each time
-            (Espenak & Meeus 2006, refitted to IERS data; ≈ 69 s in 2025).
+            (Espenak & Meeus 2006 polynomials, refitted to IERS data;
+            heliodon_sky::sun::default_delta_t_s).
         algorithm: ``"spa"`` (NREL SPA) or ``"lecture"`` (Preetham et al. 1999, App. A.6).
 
     Returns:

@@ -1,4 +1,4 @@
-"""heliodon.image: round trips through every codec, tone mapping equal to the CLI's, errors."""
+"""heliodon.image: round trips through .exr .pfm .hdr .png (not yet .tif .jpg), tone mapping equal to the CLI's, errors."""
 
 import subprocess
 

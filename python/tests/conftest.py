@@ -11,11 +11,12 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 @pytest.fixture(scope="session")
 def cli() -> str:
-    """The `heliodon` binary: $HELIODON_CLI, else target/{release,debug}/heliodon (built by
-    `cargo test --workspace` / `cargo build -p heliodon-cli`), else one on the PATH."""
+    """The `heliodon` binary: $HELIODON_CLI, else target/debug/heliodon (which `cargo test
+    --workspace` has just rebuilt in scripts/test-all.sh), else target/release/heliodon, else
+    one on the PATH. A stale binary fails the bit-for-bit comparisons."""
     target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
     candidates = [os.environ.get("HELIODON_CLI")]
-    candidates += [str(target / p / "heliodon") for p in ("release", "debug")]
+    candidates += [str(target / p / "heliodon") for p in ("debug", "release")]
     candidates.append(shutil.which("heliodon"))
     for c in candidates:
         if c and os.path.isfile(c) and os.access(c, os.X_OK):

@@ -235,6 +235,7 @@ fn sky_radiance<'py>(
         angstrom_exponent: angstrom,
         ozone_column_du: ozone_du,
         observer_altitude_m: altitude_m,
+        ..AtmosphereOverrides::default()
     };
     let dirs = directions.as_slice()?;
     let rgb = py

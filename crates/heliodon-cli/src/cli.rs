@@ -544,8 +544,13 @@ pub struct SkyModelArgs {
     /// default 3).
     #[arg(long)]
     pub turbidity: Option<f64>,
-    /// Lambertian ground albedo in [0, 1] (Hosek–Wilkie and the atmosphere; Preetham has none).
-    #[arg(long, default_value_t = 0.2)]
+    /// Lambertian ground albedo in [0, 1] (Hosek–Wilkie and the atmosphere; Preetham has none);
+    /// the scene's `[sky] ground_albedo`.
+    #[arg(
+        long = "ground-albedo",
+        visible_alias = "albedo",
+        default_value_t = 0.2
+    )]
     pub albedo: f64,
     /// The physical atmosphere's own parameters.
     #[command(flatten)]
@@ -556,29 +561,36 @@ pub struct SkyModelArgs {
 /// the turbidity implies.
 #[derive(Debug, Args, Default, Clone)]
 pub struct AtmosphereArgs {
-    /// Aerosol optical depth at 550 nm (instead of the turbidity's).
-    #[arg(long)]
+    /// Aerosol optical depth at 550 nm (instead of the turbidity's); the scene's
+    /// `[sky] aerosol_optical_depth`.
+    #[arg(long = "aerosol-optical-depth", visible_alias = "aod")]
     pub aod: Option<f64>,
     /// Horizontal visibility in km, [1, 300], for every model instead of --turbidity and
     /// --aod (Koschmieder; docs/sky.md, "One haze vocabulary").
-    #[arg(long, value_name = "KM")]
+    #[arg(
+        long = "visibility-km",
+        visible_alias = "visibility",
+        value_name = "KM"
+    )]
     pub visibility: Option<f64>,
     /// Linke turbidity at air mass 2, [2, 10], for every model instead of --turbidity and
     /// --aod (Ineichen 2008, with 1.4 cm of water).
-    #[arg(long, value_name = "T_L")]
+    #[arg(long = "linke-turbidity", visible_alias = "linke", value_name = "T_L")]
     pub linke: Option<f64>,
     /// OPAC aerosol type of the atmosphere: continental, urban, maritime or desert (its
     /// single-scattering albedo, phase function and Ångström exponent).
     #[arg(long)]
     pub aerosol: Option<String>,
-    /// Ångström exponent α of the aerosol optical depth, τ(λ) = τ₅₅₀ (λ/550 nm)^−α.
-    #[arg(long)]
+    /// Ångström exponent α of the aerosol optical depth, τ(λ) = τ₅₅₀ (λ/550 nm)^−α; the
+    /// scene's `[sky] angstrom_exponent`.
+    #[arg(long = "angstrom-exponent", visible_alias = "angstrom")]
     pub angstrom: Option<f64>,
-    /// Total ozone column in Dobson units (default 300).
-    #[arg(long)]
+    /// Total ozone column in Dobson units (default 300); the scene's `[sky] ozone_du`.
+    #[arg(long = "ozone-du", visible_alias = "ozone")]
     pub ozone: Option<f64>,
-    /// Observer altitude above the ground in metres (default 0).
-    #[arg(long)]
+    /// Observer altitude above the ground in metres (default 0); the scene's
+    /// `[sky] observer_altitude_m`.
+    #[arg(long = "observer-altitude", visible_alias = "altitude")]
     pub altitude: Option<f64>,
 }
 
@@ -615,8 +627,13 @@ pub struct SkyCompareArgs {
     /// Turbidity shared by the models (each refuses values outside its own range).
     #[arg(long, default_value_t = 3.0)]
     pub turbidity: f64,
-    /// Lambertian ground albedo in [0, 1] (Preetham has no ground term).
-    #[arg(long, default_value_t = 0.2)]
+    /// Lambertian ground albedo in [0, 1] (Preetham has no ground term); the scene's
+    /// `[sky] ground_albedo`.
+    #[arg(
+        long = "ground-albedo",
+        visible_alias = "albedo",
+        default_value_t = 0.2
+    )]
     pub albedo: f64,
     /// The physical atmosphere's own parameters (used by its row only).
     #[command(flatten)]

@@ -1513,13 +1513,17 @@ fn sky_flags_take_visibility_linke_and_aerosol_type() {
     for (args, words) in [
         (
             &["--turbidity", "3", "--visibility", "23"][..],
-            &["--visibility", "--turbidity"][..],
+            // The errors name the flags as the scene keys spell them (the short ones are aliases).
+            &["--visibility-km", "--turbidity"][..],
         ),
         (
             &["--aod", "0.1", "--linke", "3"][..],
-            &["--linke", "--aod"][..],
+            &["--linke-turbidity", "--aerosol-optical-depth"][..],
         ),
-        (&["--visibility", "0.5"][..], &["--visibility", "0.5"][..]),
+        (
+            &["--visibility", "0.5"][..],
+            &["--visibility-km", "0.5"][..],
+        ),
         (
             &["--model", "atmosphere", "--aerosol", "dust"][..],
             &["dust", "maritime"][..],

@@ -113,7 +113,9 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<()> {
         "width": hdr.width(),
         "height": hdr.height(),
         "exposures": args.images.len(),
-        "exposure_times_s": times,
+        // --times in seconds, or from EXIF time·ISO/100/N² (seconds at ISO 100 and f/1):
+        // only their ratios matter to the merge, so the key says what they are.
+        "relative_exposures": times,
         "response": method,
         "alignment_shifts": shifts,
         "saturated_pixels": report.saturated_pixels,

@@ -20,9 +20,9 @@ pub fn haze(turbidity: Option<f64>, atmosphere: &AtmosphereArgs) -> anyhow::Resu
     }
     .resolve(&HazeNames {
         turbidity: "--turbidity",
-        aerosol_optical_depth: "--aod",
-        visibility_km: "--visibility",
-        linke_turbidity: "--linke",
+        aerosol_optical_depth: "--aerosol-optical-depth",
+        visibility_km: "--visibility-km",
+        linke_turbidity: "--linke-turbidity",
     })
     .map_err(input_error)
 }
@@ -42,7 +42,9 @@ pub fn build(
 ) -> anyhow::Result<Box<dyn SkyModel>> {
     let kind: SkyModelKind = name.parse().map_err(input_error)?;
     if !(0.0..=1.0).contains(&albedo) {
-        return Err(input_error(format!("--albedo {albedo} is outside [0, 1]")));
+        return Err(input_error(format!(
+            "--ground-albedo {albedo} is outside [0, 1]"
+        )));
     }
     let haze = haze(turbidity, atmosphere)?;
     let params = SkyParams {

@@ -78,12 +78,17 @@ pub fn convert(args: &ConvertArgs) -> anyhow::Result<()> {
     let decoded = load(&args.input, &limits(&args.limits)?, &options)?;
     Format::from_path(&args.output).map_err(input_error)?;
     create_parent(&args.output)?;
-    write(
+    match write(
         &args.output,
         &decoded.image,
         &WriteOptions::preserving(&decoded.metadata),
-    )
-    .with_context(|| format!("writing {}", args.output.display()))?;
+    ) {
+        // The samples are the input's, unchanged: NaN or Inf in them is the input's fault.
+        Err(e @ heliodon_image::ImageError::NonFinite { .. }) => {
+            return Err(input_error(format!("{}: {e}", args.input.display())))
+        }
+        other => other.with_context(|| format!("writing {}", args.output.display()))?,
+    }
     eprintln!(
         "wrote {} ({}×{})",
         args.output.display(),

@@ -719,4 +719,12 @@ fn decoded_values_that_overflow_are_refused() {
     std::fs::write(d.join("prim.hdr"), prim).unwrap();
     refused(d, &["convert", "prim.hdr", "p.exr"], &["prim.hdr"]);
     assert!(!d.join("x.exr").exists() && !d.join("p.exr").exists());
+    // A PFM holding NaN is the input's fault: named, exit 2, nothing written.
+    let mut nan = b"PF\n1 1\n-1.0\n".to_vec();
+    for v in [f32::NAN, 1.0, 1.0] {
+        nan.extend(v.to_le_bytes());
+    }
+    std::fs::write(d.join("nan.pfm"), nan).unwrap();
+    refused(d, &["convert", "nan.pfm", "n.exr"], &["nan.pfm", "NaN"]);
+    assert!(!d.join("n.exr").exists());
 }

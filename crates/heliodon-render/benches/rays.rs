@@ -1,10 +1,26 @@
-//! Ray throughput of the geometry core on the Stanford bunny (3.7k and 100k triangles).
+//! Ray throughput of the geometry core on the Stanford bunny (3.7k and 100k triangles),
+//! beside Mitsuba 3's Embree on the same rays in the same run.
 //!
-//! `cargo bench -p heliodon-render` prints the BVH build time of the 100k bunny, and the
-//! primary-ray (1024² pinhole camera) and random-ray (from random points on the bounding
-//! sphere to random points inside it) rates in M rays/s, on all cores and on one. Other
-//! invocations (e.g. `cargo test --benches`) return at once without timing.
+//! `cargo bench -p heliodon-render --bench rays` prints the BVH build time of the 100k
+//! bunny, then per bunny a table of M rays/s for primary rays (1024² pinhole camera) and
+//! random rays (2²⁰, from random points on the bounding sphere to random points inside
+//! it), nearest hit and any hit, on the rayon pool's threads (`RAYON_NUM_THREADS`; 2 on the
+//! project's machine) and on one.
+//!
+//! The peer: when a Python with Mitsuba 3 is found (`MITSUBA_PYTHON`, else the venv
+//! `bench/mitsuba/.venv` that bench/mitsuba/env.sh makes), the bench starts
+//! bench/mitsuba/rays_peer.py, hands it the very same rays (written to a temporary file)
+//! and times the two alternately: per ray kind one untimed pass each (Dr.Jit compiles its
+//! kernel), then [`ROUNDS`] rounds of one heliodon pass and one Mitsuba pass; the table
+//! shows the medians and their ratio, and the load average before and after. Mitsuba's
+//! nearest hit is `ray_intersect_preliminary` (Embree's t and primitive), heliodon's
+//! `SceneGeometry::intersect` (which also fills in the hit point, normals and uv); any hit
+//! is `ray_test` against `SceneGeometry::occluded`. Other invocations (e.g. `cargo test
+//! --benches`) return at once without timing.
 
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 use std::time::Instant;
 
 use glam::Vec3A;
@@ -14,6 +30,8 @@ use rayon::prelude::*;
 
 const RES: usize = 1024;
 const RANDOM_RAYS: usize = 1 << 20;
+/// Timed passes per ray kind and renderer (after one untimed pass); the table shows medians.
+const ROUNDS: usize = 5;
 
 /// SplitMix64 (Steele, Lea & Flood 2014).
 struct Rng(u64);
@@ -36,17 +54,12 @@ impl Rng {
     }
 }
 
-fn mesh(name: &str) -> Option<TriangleMesh> {
-    let p = std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/meshes"
-    ))
-    .join(name);
-    if !p.exists() {
-        println!("skipping {name}: {} not found", p.display());
-        return None;
-    }
-    Some(load_mesh(&p, &MeshLimits::default()).expect("mesh loads"))
+fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn mesh_path(name: &str) -> PathBuf {
+    repo_root().join("../shared/data/meshes").join(name)
 }
 
 /// Primary ray of pixel (x, y) of a 45° pinhole camera on +z looking at the centre.
@@ -62,68 +75,219 @@ fn rate(n: usize, secs: f64) -> f64 {
     n as f64 / secs / 1e6
 }
 
-fn bench_mesh(name: &str, m: TriangleMesh) {
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(str::to_owned))
+        .unwrap_or_else(|| "?".into())
+}
+
+/// Mitsuba 3 (llvm_ad_rgb, Embree) behind bench/mitsuba/rays_peer.py.
+struct Peer {
+    child: Child,
+    input: ChildStdin,
+    output: BufReader<ChildStdout>,
+    version: String,
+}
+
+impl Peer {
+    fn start(threads: usize) -> Option<Self> {
+        let python = std::env::var_os("MITSUBA_PYTHON")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| repo_root().join("bench/mitsuba/.venv/bin/python"));
+        if !python.exists() {
+            println!(
+                "no Mitsuba peer: {} not found (set MITSUBA_PYTHON, or run bench/mitsuba/compare.sh once)",
+                python.display()
+            );
+            return None;
+        }
+        let mut child = Command::new(&python)
+            .arg(repo_root().join("bench/mitsuba/rays_peer.py"))
+            .args(["--threads", &threads.to_string()])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .map_err(|e| println!("no Mitsuba peer: {}: {e}", python.display()))
+            .ok()?;
+        let input = child.stdin.take()?;
+        let output = BufReader::new(child.stdout.take()?);
+        let mut peer = Self {
+            child,
+            input,
+            output,
+            version: String::new(),
+        };
+        let ready = peer.read()?;
+        let Some(version) = ready.strip_prefix("ready ") else {
+            println!("no Mitsuba peer: it said {ready:?}");
+            return None;
+        };
+        peer.version = version.to_owned();
+        Some(peer)
+    }
+
+    fn read(&mut self) -> Option<String> {
+        let mut line = String::new();
+        match self.output.read_line(&mut line) {
+            Ok(n) if n > 0 => Some(line.trim().to_owned()),
+            _ => {
+                println!("Mitsuba peer stopped");
+                None
+            }
+        }
+    }
+
+    fn ask(&mut self, command: &str) -> Option<String> {
+        writeln!(self.input, "{command}").ok()?;
+        self.input.flush().ok()?;
+        self.read()
+    }
+
+    /// Loads `mesh` and `rays` into the peer; returns how many rays Mitsuba finds blocked.
+    fn load(&mut self, mesh: &Path, rays: &[Ray], dir: &Path) -> Option<usize> {
+        let path = dir.join("rays.f32");
+        let bytes: Vec<u8> = rays
+            .iter()
+            .flat_map(|r| r.origin.to_array().into_iter().chain(r.dir.to_array()))
+            .flat_map(f32::to_le_bytes)
+            .collect();
+        std::fs::write(&path, bytes).ok()?;
+        let reply = self.ask(&format!("load {} {}", mesh.display(), path.display()))?;
+        let mut words = reply.split_whitespace();
+        (words.next() == Some("ok")).then_some(())?;
+        let n: usize = words.next()?.parse().ok()?;
+        (n == rays.len()).then_some(())?;
+        words.next()?.parse().ok()
+    }
+
+    /// One timed Mitsuba pass over the loaded rays, seconds.
+    fn time(&mut self, kind: Kind) -> Option<f64> {
+        let what = match kind {
+            Kind::Nearest => "nearest",
+            Kind::Any => "any",
+        };
+        self.ask(&format!("time {what}"))?.parse().ok()
+    }
+}
+
+impl Drop for Peer {
+    fn drop(&mut self) {
+        let _ = writeln!(self.input, "quit");
+        let _ = self.input.flush();
+        let _ = self.child.wait();
+    }
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    Nearest,
+    Any,
+}
+
+/// Rays hit, and one timed pass, seconds.
+fn heliodon_pass(scene: &SceneGeometry, rays: &[Ray], kind: Kind, parallel: bool) -> (usize, f64) {
+    let test = |ray: &Ray| match kind {
+        Kind::Nearest => scene.intersect(ray).is_some(),
+        Kind::Any => scene.occluded(ray),
+    };
+    let t = Instant::now();
+    let hits = if parallel {
+        rays.par_iter()
+            .with_min_len(1024)
+            .filter(|r| test(r))
+            .count()
+    } else {
+        rays.iter().filter(|r| test(r)).count()
+    };
+    (hits, t.elapsed().as_secs_f64())
+}
+
+fn bench_mesh(name: &str, m: TriangleMesh, peer: &mut Option<Peer>, dir: &Path) {
     let b = m.bounds();
     let (c, r) = (b.centre(), 0.5 * b.extent().length());
     let scene = SceneGeometry::new(vec![Shape::Mesh(m)]).expect("scene builds");
+    let threads = rayon::current_num_threads();
     println!(
-        "{name}: {} triangles, {} BVH nodes, depth {}",
+        "\n{name}: {} triangles, {} BVH nodes, depth {}; load average {} at the start",
         scene.triangle_count(),
         scene.triangle_bvh().node_count(),
-        scene.triangle_bvh().depth()
+        scene.triangle_bvh().depth(),
+        load_average()
     );
-    let row = |y: usize| {
-        (0..RES)
-            .filter(|&x| scene.intersect(&camera_ray(x, y, c, r)).is_some())
-            .count()
-    };
-    // Warm-up, then timed runs.
-    let _ = (0..RES).into_par_iter().map(row).sum::<usize>();
-    let t = Instant::now();
-    let hits: usize = (0..RES).into_par_iter().map(row).sum();
-    let par = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let hits1: usize = (0..RES).map(row).sum();
-    let one = t.elapsed().as_secs_f64();
-    assert_eq!(hits, hits1);
-    println!(
-        "  primary 1024²: {:.1} M rays/s ({} threads), {:.1} M rays/s (1 thread); {:.0}% hit",
-        rate(RES * RES, par),
-        rayon::current_num_threads(),
-        rate(RES * RES, one),
-        100.0 * hits as f64 / (RES * RES) as f64
-    );
+    let primary: Vec<Ray> = (0..RES * RES)
+        .map(|i| camera_ray(i % RES, i / RES, c, r))
+        .collect();
     let mut rng = Rng(42);
-    let rays: Vec<Ray> = (0..RANDOM_RAYS)
+    let random: Vec<Ray> = (0..RANDOM_RAYS)
         .map(|_| {
             let o = c + r * rng.in_ball().normalize_or(Vec3A::Y);
             let target = c + r * rng.in_ball();
             Ray::infinite(o, (target - o).normalize_or(Vec3A::Y))
         })
         .collect();
-    let t = Instant::now();
-    let hits: usize = rays
-        .par_iter()
-        .filter(|ray| scene.intersect(ray).is_some())
-        .count();
-    let par = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let hits1 = rays
-        .iter()
-        .filter(|ray| scene.intersect(ray).is_some())
-        .count();
-    let one = t.elapsed().as_secs_f64();
-    assert_eq!(hits, hits1);
-    let t = Instant::now();
-    let occ: usize = rays.par_iter().filter(|ray| scene.occluded(ray)).count();
-    let occ_par = t.elapsed().as_secs_f64();
-    assert_eq!(occ, hits);
+    let peer_name = peer
+        .as_ref()
+        .map_or("(no peer)".to_owned(), |p| p.version.clone());
+    println!("| {name} | heliodon M rays/s ({threads} threads) | Embree M rays/s ({peer_name}) | ratio | heliodon 1 thread | hit % heliodon / Embree |");
+    println!("| --- | ---: | ---: | ---: | ---: | ---: |");
+    for (label, rays) in [("primary 1024²", &primary), ("random 2²⁰", &random)] {
+        let mut peer_hits = None;
+        if let Some(p) = peer.as_mut() {
+            peer_hits = p.load(&mesh_path(name), rays, dir);
+            if peer_hits.is_none() {
+                println!("Mitsuba peer failed to load the rays; going on without it");
+                *peer = None;
+            }
+        }
+        for kind in [Kind::Nearest, Kind::Any] {
+            // Untimed passes: caches, rayon's threads, Dr.Jit's kernel compilation.
+            let (hits, _) = heliodon_pass(&scene, rays, kind, true);
+            if let Some(p) = peer.as_mut() {
+                if p.time(kind).is_none() {
+                    *peer = None;
+                }
+            }
+            let mut ours = Vec::new();
+            let mut theirs = Vec::new();
+            for _ in 0..ROUNDS {
+                let (h, secs) = heliodon_pass(&scene, rays, kind, true);
+                assert_eq!(h, hits, "the same rays hit the same");
+                ours.push(secs);
+                if let Some(secs) = peer.as_mut().and_then(|p| p.time(kind)) {
+                    theirs.push(secs);
+                }
+            }
+            let (h1, one) = heliodon_pass(&scene, rays, kind, false);
+            assert_eq!(h1, hits, "one thread and all agree");
+            let ours = rate(rays.len(), median(ours));
+            let (theirs, ratio) = if theirs.len() == ROUNDS {
+                let e = rate(rays.len(), median(theirs));
+                (format!("{e:.1}"), format!("{:.2}", ours / e))
+            } else {
+                ("–".into(), "–".into())
+            };
+            let pct = |h: usize| format!("{:.2}", 100.0 * h as f64 / rays.len() as f64);
+            let what = match kind {
+                Kind::Nearest => "nearest hit",
+                Kind::Any => "any hit",
+            };
+            println!(
+                "| {label} {what} | {ours:.1} | {theirs} | {ratio} | {:.1} | {} / {} |",
+                rate(rays.len(), one),
+                pct(hits),
+                peer_hits.map_or("–".into(), pct)
+            );
+        }
+    }
     println!(
-        "  random nearest-hit: {:.1} M rays/s (all), {:.1} M rays/s (1 thread); any-hit: {:.1} M rays/s (all); {:.0}% hit",
-        rate(RANDOM_RAYS, par),
-        rate(RANDOM_RAYS, one),
-        rate(RANDOM_RAYS, occ_par),
-        100.0 * hits as f64 / RANDOM_RAYS as f64
+        "medians of {ROUNDS} alternating passes; load average {} at the end",
+        load_average()
     );
 }
 
@@ -131,7 +295,17 @@ fn main() {
     if !std::env::args().any(|a| a == "--bench") {
         return;
     }
-    if let Some(m) = mesh("bunny_100k.ply") {
+    let load = |name: &str| {
+        let p = mesh_path(name);
+        if !p.exists() {
+            println!("skipping {name}: {} not found", p.display());
+            return None;
+        }
+        Some(load_mesh(&p, &MeshLimits::default()).expect("mesh loads"))
+    };
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let mut peer = Peer::start(rayon::current_num_threads());
+    if let Some(m) = load("bunny_100k.ply") {
         let shapes = vec![Shape::Mesh(m.clone())];
         let mut best = f64::INFINITY;
         for _ in 0..3 {
@@ -145,9 +319,9 @@ fn main() {
             m.triangle_count(),
             best * 1e3
         );
-        bench_mesh("bunny_100k.ply", m);
+        bench_mesh("bunny_100k.ply", m, &mut peer, dir.path());
     }
-    if let Some(m) = mesh("bunny.obj") {
-        bench_mesh("bunny.obj", m);
+    if let Some(m) = load("bunny.obj") {
+        bench_mesh("bunny.obj", m, &mut peer, dir.path());
     }
 }

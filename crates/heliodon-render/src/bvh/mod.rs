@@ -507,4 +507,145 @@ mod tests {
             }
         }
     }
+
+    /// SplitMix64 (Steele, Lea & Flood 2014, OOPSLA), uniform in [0, 1).
+    struct Rng(u64);
+
+    impl Rng {
+        fn f32(&mut self) -> f32 {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+        }
+        fn signed(&mut self) -> Vec3A {
+            Vec3A::new(self.f32(), self.f32(), self.f32()) * 2.0 - 1.0
+        }
+    }
+
+    /// A bumpy closed sphere (radius 1 ± 0.15 m, 40 × 24 quads) and 300 long thin
+    /// triangles (slivers up to 3 m long) through and around it: a mesh whose boxes overlap
+    /// much, as an architectural scene's do.
+    fn test_mesh(rng: &mut Rng) -> crate::TriangleMesh {
+        let (nu, nv) = (40u32, 24u32);
+        let mut p = Vec::new();
+        for j in 0..=nv {
+            for i in 0..nu {
+                let theta = std::f32::consts::PI * j as f32 / nv as f32;
+                let phi = std::f32::consts::TAU * i as f32 / nu as f32;
+                let r = 1.0 + 0.15 * (3.0 * phi).sin() * (5.0 * theta).cos();
+                p.push(
+                    r * Vec3A::new(
+                        theta.sin() * phi.cos(),
+                        theta.cos(),
+                        theta.sin() * phi.sin(),
+                    ),
+                );
+            }
+        }
+        let mut idx = Vec::new();
+        for j in 0..nv {
+            for i in 0..nu {
+                let a = j * nu + i;
+                let b = j * nu + (i + 1) % nu;
+                idx.push([a, a + nu, b]);
+                idx.push([b, a + nu, b + nu]);
+            }
+        }
+        for _ in 0..300 {
+            let c = 1.5 * rng.signed();
+            let long = 1.5 * rng.signed();
+            let thin = 0.01 * rng.signed();
+            let k = p.len() as u32;
+            p.extend([c - long, c + long, c + thin]);
+            idx.push([k, k + 1, k + 2]);
+        }
+        crate::TriangleMesh::new(p, None, None, idx).expect("valid mesh")
+    }
+
+    /// The nearest hit of every triangle tested one by one with the same watertight test,
+    /// `(t, primitives hit at exactly that t)`.
+    fn exhaustive(mesh: &crate::TriangleMesh, ray: &Ray) -> Option<(f32, Vec<u32>)> {
+        use crate::geometry::triangle::{TrianglePacket, WatertightRay};
+        let wt = WatertightRay::new(ray);
+        let mut best: Option<(f32, Vec<u32>)> = None;
+        for i in 0..mesh.triangle_count() {
+            let tri = mesh.triangle(i).expect("in range");
+            let Some(h) = wt.intersect4(&TrianglePacket::new(&[tri]), 1, ray.t_max) else {
+                continue;
+            };
+            match &mut best {
+                Some((t, prims)) if h.t == *t => prims.push(i as u32),
+                Some((t, _)) if h.t > *t => {}
+                _ => best = Some((h.t, vec![i as u32])),
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn scene_matches_exhaustive_search_on_random_rays() {
+        // Every ray's nearest hit through the BVH is bit for bit the nearest of all
+        // triangles tested one by one (same t, one of the triangles at that t); any-hit
+        // agrees, also for the ray cut off at and just past that hit, so box culling
+        // against a shrinking t_max never loses a hit. Origins inside and outside, aimed at
+        // points around the sphere; a fifth of the directions axis-parallel or in an axis
+        // plane (zero components take the slab test's infinities), a fifth with a finite
+        // t_max.
+        let mut rng = Rng(11);
+        let mesh = test_mesh(&mut rng);
+        let scene = crate::SceneGeometry::new(vec![crate::Shape::Mesh(mesh.clone())])
+            .expect("scene builds");
+        let mut hits = 0;
+        let n = 3000;
+        for i in 0..n {
+            let origin = 2.5 * rng.signed();
+            let mut dir = 1.2 * rng.signed() - origin;
+            if i % 5 == 1 {
+                dir[i % 3] = 0.0;
+                if i % 2 == 0 {
+                    dir[(i + 1) % 3] = 0.0;
+                }
+            }
+            if dir == Vec3A::ZERO {
+                dir = Vec3A::Y;
+            }
+            let t_max = if i % 5 == 2 {
+                2.0 * rng.f32()
+            } else {
+                f32::INFINITY
+            };
+            let ray = Ray::new(origin, dir, t_max);
+            let reference = exhaustive(&mesh, &ray);
+            let hit = scene.intersect(&ray);
+            assert_eq!(scene.occluded(&ray), reference.is_some(), "ray {i}");
+            match (hit, reference) {
+                (None, None) => {}
+                (Some(h), Some((t, prims))) => {
+                    hits += 1;
+                    assert_eq!(h.t, t, "ray {i}");
+                    assert!(
+                        prims.contains(&h.primitive),
+                        "ray {i}: {} not in {prims:?}",
+                        h.primitive
+                    );
+                    // Cut off at, just past and a little past the hit: the BVH's any-hit
+                    // answer is the exhaustive one's (the triangle test's own rounding
+                    // decides at t itself).
+                    for cut in [t, t.next_up(), t * (1.0 + 1e-6)] {
+                        let short = Ray::new(origin, dir, cut);
+                        assert_eq!(
+                            scene.occluded(&short),
+                            exhaustive(&mesh, &short).is_some(),
+                            "ray {i} cut at {cut}"
+                        );
+                    }
+                }
+                (h, r) => panic!("ray {i}: BVH {h:?}, exhaustive {r:?}"),
+            }
+        }
+        // Most rays start near the sphere and the slivers: a test that hits little tests little.
+        assert!(hits > n / 3, "{hits} of {n}");
+    }
 }

@@ -261,13 +261,18 @@ impl SceneGeometry {
         ray: &Ray,
         mut on_hit: impl FnMut(usize, PacketHit),
     ) -> Option<f32> {
-        let wt = WatertightRay::new(ray);
+        // The shear of the watertight test is set up at the first leaf reached: most camera
+        // rays of a framed object reach none.
+        let mut wt: Option<WatertightRay> = None;
         self.triangle_bvh
             .traverse::<ANY_HIT, _>(ray, |start, count, mut t_max| {
+                let wt = wt.get_or_insert_with(|| WatertightRay::new(ray));
                 let mut found = None;
-                for first in (start..start + count).step_by(LANES) {
+                let end = start + count;
+                let mut first = start;
+                while first < end {
                     // Lanes holding triangles of this leaf (the last packet may be partial).
-                    let lanes = (1u32 << (start + count - first).min(LANES)) - 1;
+                    let lanes = (1u32 << (end - first).min(LANES)) - 1;
                     if let Some(h) = wt.intersect4(&self.packets[first / LANES], lanes, t_max) {
                         on_hit(first + h.lane, h);
                         found = Some(h.t);
@@ -276,6 +281,7 @@ impl SceneGeometry {
                         }
                         t_max = h.t;
                     }
+                    first += LANES;
                 }
                 found
             })

@@ -74,7 +74,7 @@ fn render_pixels(
             for x in 0..w {
                 let pixel = u64::from(y) * u64::from(w) + u64::from(x);
                 let mut sums = PixelSums::default();
-                let (mut n, mut sum, mut sum_sq) = (0u32, 0.0f64, 0.0f64);
+                let mut n = 0u32;
                 while n < spp {
                     let end = (n + batch).min(spp);
                     for sample in n..end {
@@ -86,17 +86,13 @@ fn render_pixels(
                             .direction((x as f32 + jx) / w as f32, (y as f32 + jy) / h as f32);
                         let ray = Ray::infinite(scene.camera.origin(), dir);
                         let (seen, first) = scene.camera_sample(ray, &mut rng, settings);
-                        let y = f64::from(seen.luminance());
-                        if sums.add(seen, first) {
-                            sum += y;
-                            sum_sq += y * y;
-                        } else {
+                        if !sums.add(seen, first) {
                             discarded += 1;
                         }
                     }
                     n = end;
                     if let Some(a) = adaptive {
-                        if n >= 2 * batch && converged(n, sum, sum_sq, a) {
+                        if n >= 2 * batch && converged(&sums, a) {
                             break;
                         }
                     }
@@ -112,12 +108,11 @@ fn render_pixels(
     (assemble(w, h, rows), counts.concat())
 }
 
-/// Whether `n` samples of luminance sum `sum` and square sum `sum_sq` know their mean to
-/// the target ([`AdaptiveSampling`]).
-fn converged(n: u32, sum: f64, sum_sq: f64, a: &AdaptiveSampling) -> bool {
-    let n = f64::from(n);
-    let mean = sum / n;
-    let variance = ((sum_sq - n * mean * mean) / (n - 1.0)).max(0.0);
-    let standard_error = (variance / n).sqrt();
-    standard_error <= f64::from(a.relative_error) * mean.abs().max(f64::from(a.floor))
+/// Whether a pixel's samples know its mean luminance to the target ([`AdaptiveSampling`];
+/// the error of holdout pixels is that of their composite, [`PixelSums::luminance_error`]).
+fn converged(sums: &PixelSums, a: &AdaptiveSampling) -> bool {
+    sums.luminance_error()
+        .is_some_and(|(mean, standard_error)| {
+            standard_error <= f64::from(a.relative_error) * mean.abs().max(f64::from(a.floor))
+        })
 }

@@ -58,8 +58,54 @@ fn luminance(c: Vec3A) -> f32 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
 }
 
-/// The denoised composite of `frame` (same size; the other layers are the guides).
-pub fn denoise(frame: &RenderOutput, options: &DenoiseOptions) -> RgbImage {
+/// A frame whose layers do not all have the composite's size (a hand-built
+/// [`RenderOutput`]; the renderer's own always match).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("denoise: the {layer} layer has {found} pixels, the {width}×{height} image {expected}")]
+pub struct LayerSizeError {
+    /// The layer that does not match: `"alpha"`, `"albedo"`, `"normal"` or `"depth"`.
+    pub layer: &'static str,
+    /// Its pixel count.
+    pub found: usize,
+    /// The composite's pixel count.
+    pub expected: usize,
+    /// The composite's width, px.
+    pub width: u32,
+    /// The composite's height, px.
+    pub height: u32,
+}
+
+/// Checks that every guide layer has the composite's pixel count.
+fn check_layers(frame: &RenderOutput) -> Result<(), LayerSizeError> {
+    let (width, height) = (frame.image.width(), frame.image.height());
+    let expected = width as usize * height as usize;
+    let pixels = |img: &RgbImage| img.width() as usize * img.height() as usize;
+    for (layer, found) in [
+        ("alpha", frame.alpha.len()),
+        ("albedo", pixels(&frame.albedo)),
+        ("normal", pixels(&frame.normal)),
+        ("depth", frame.depth.len()),
+    ] {
+        if found != expected
+            || (layer == "albedo" && frame.albedo.width() != width)
+            || (layer == "normal" && frame.normal.width() != width)
+        {
+            return Err(LayerSizeError {
+                layer,
+                found,
+                expected,
+                width,
+                height,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The denoised composite of `frame` (same size; the other layers are the guides). An
+/// error, not a panic, when a guide layer's size differs from the composite's.
+pub fn denoise(frame: &RenderOutput, options: &DenoiseOptions) -> Result<RgbImage, LayerSizeError> {
+    check_layers(frame)?;
     let (w, h) = (frame.image.width(), frame.image.height());
     let n = (w * h) as usize;
     let at = |img: &RgbImage, i: usize| Vec3A::from(img.get(i as u32 % w, i as u32 / w));
@@ -179,7 +225,7 @@ pub fn denoise(frame: &RenderOutput, options: &DenoiseOptions) -> RgbImage {
         };
         out.set(i as u32 % w, i as u32 / w, c.to_array());
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -211,7 +257,7 @@ mod tests {
             }
         }
         frame.image.set(8, 8, [f32::NAN; 3]);
-        let out = denoise(&frame, &DenoiseOptions::default());
+        let out = denoise(&frame, &DenoiseOptions::default()).unwrap();
         assert!(out.get(8, 8)[0].is_nan());
         for y in 0..h {
             for x in 0..w {
@@ -251,13 +297,44 @@ mod tests {
                 frame.depth[(y * w + x) as usize] = depth;
             }
         }
-        let out = denoise(&frame, &DenoiseOptions::default());
+        let out = denoise(&frame, &DenoiseOptions::default()).unwrap();
         for y in 0..h {
             for x in 0..w {
                 let want = 0.5 * side(x).1;
                 let v = out.get(x, y)[1];
                 assert!((v / want - 1.0).abs() < 1e-3, "({x}, {y}): {v} vs {want}");
             }
+        }
+    }
+
+    /// A frame whose guide layers are smaller than its image (built by hand) is refused
+    /// with an error naming the layer; before, the guides were indexed out of bounds and
+    /// the denoiser panicked.
+    #[test]
+    fn mismatched_layers_are_an_error_not_a_panic() {
+        let full = || RenderOutput {
+            image: RgbImage::new(8, 8),
+            alpha: vec![1.0; 64],
+            shadow: RgbImage::new(8, 8),
+            albedo: RgbImage::new(8, 8),
+            normal: RgbImage::new(8, 8),
+            depth: vec![1.0; 64],
+            discarded_samples: 0,
+        };
+        assert!(denoise(&full(), &DenoiseOptions::default()).is_ok());
+        type Spoil = fn(&mut RenderOutput);
+        let cases: [(&str, Spoil); 4] = [
+            ("albedo", |f| f.albedo = RgbImage::new(4, 4)),
+            ("normal", |f| f.normal = RgbImage::new(16, 4)),
+            ("depth", |f| f.depth.truncate(10)),
+            ("alpha", |f| f.alpha.clear()),
+        ];
+        for (layer, spoil) in cases {
+            let mut frame = full();
+            spoil(&mut frame);
+            let err = denoise(&frame, &DenoiseOptions::default()).unwrap_err();
+            assert_eq!(err.layer, layer);
+            assert!(err.to_string().contains(layer), "{err}");
         }
     }
 }

@@ -39,6 +39,9 @@ pub(crate) struct PixelSums {
     holdout_background: Vec3A,
     delta: Vec3A,
     without: Vec3A,
+    /// Light the scene's lamps add to holdouts, unscaled ([`CameraSample::Holdout`]).
+    lamps: Vec3A,
+    moments: Moments,
     albedo: Vec3A,
     normal: Vec3A,
     depth: f32,
@@ -75,20 +78,42 @@ impl PixelSums {
             CameraSample::Object(l) if l.is_finite() => {
                 self.direct += l;
                 self.alpha += 1.0;
+                self.moments.add([luminance(l), 0.0, 0.0, 0.0]);
             }
-            CameraSample::Background(l) if l.is_finite() => self.direct += l,
+            CameraSample::Background(l) if l.is_finite() => {
+                self.direct += l;
+                self.moments.add([luminance(l), 0.0, 0.0, 0.0]);
+            }
             CameraSample::Holdout {
                 background,
                 delta,
                 without,
-            } if background.is_finite() && delta.is_finite() && without.is_finite() => {
+                lamps,
+            } if background.is_finite()
+                && delta.is_finite()
+                && without.is_finite()
+                && lamps.is_finite() =>
+            {
                 self.holdout_background += background;
                 self.delta += delta;
                 self.without += without;
+                self.lamps += lamps;
+                self.moments.add([
+                    luminance(lamps),
+                    luminance(background),
+                    luminance(delta),
+                    luminance(without),
+                ]);
             }
             _ => return false,
         }
         true
+    }
+
+    /// The pixel's mean luminance and the standard error of that mean, W·m⁻²·sr⁻¹, over
+    /// the samples added (`None` below two samples), for adaptive sampling.
+    pub(crate) fn luminance_error(&self) -> Option<(f64, f64)> {
+        self.moments.ratio_error()
     }
 
     /// The layers averaged over `spp` samples.
@@ -118,8 +143,64 @@ impl PixelSums {
             (Vec3A::ONE + self.delta / self.without).max(Vec3A::ZERO),
             Vec3A::ONE,
         );
-        let composite = (self.direct + self.holdout_background * ratio) * k;
+        let composite = (self.direct + self.holdout_background * ratio + self.lamps) * k;
         (composite, self.alpha * k, ratio)
+    }
+}
+
+/// Rec.709 luminance of linear RGB.
+fn luminance(c: Vec3A) -> f64 {
+    f64::from(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z)
+}
+
+/// First and second moments of the luminances `x = (y, b, d, w)` of a pixel's samples:
+/// `y` what adds to the composite directly (objects, background, lamps on holdouts), and
+/// a holdout's background `b`, difference `d` and rendering without objects `w`; zeros
+/// where a sample has no such part. The composite's luminance is the ratio estimate
+/// `ȳ + b̄ (1 + d̄ / w̄)` ([`PixelSums::resolve`]), whose variance is found by the delta
+/// method: linearised around the means, the estimate is the mean of `z = a · x` with
+/// `a = (1, 1 + r, s, −s r)`, `r = d̄ / w̄`, `s = b̄ / w̄` (Cochran, *Sampling Techniques*,
+/// 3rd ed. 1977, §6.3, the variance of a ratio estimate), and `Var z̄ = aᵀ C a / n` with
+/// `C` the samples' covariance. So a holdout's error is measured in the composite's own
+/// units whatever the scale of `d` and `w` (the holdout material's reflectance, or the
+/// visibility fraction of the lecture's estimator).
+#[derive(Default)]
+struct Moments {
+    n: u32,
+    sum: [f64; 4],
+    /// `Σ xᵢ xⱼ`, row-major.
+    products: [[f64; 4]; 4],
+}
+
+impl Moments {
+    fn add(&mut self, x: [f64; 4]) {
+        self.n += 1;
+        for i in 0..4 {
+            self.sum[i] += x[i];
+            for j in 0..4 {
+                self.products[i][j] += x[i] * x[j];
+            }
+        }
+    }
+
+    /// (mean, standard error of the mean) of the composite's luminance.
+    fn ratio_error(&self) -> Option<(f64, f64)> {
+        if self.n < 2 {
+            return None;
+        }
+        let n = f64::from(self.n);
+        let mean = self.sum.map(|s| s / n);
+        let [_, b, d, w] = mean;
+        let (r, s) = if w > 0.0 { (d / w, b / w) } else { (0.0, 0.0) };
+        let a = [1.0, 1.0 + r, s, -s * r];
+        let mut variance = 0.0;
+        for i in 0..4 {
+            for j in 0..4 {
+                let c = (self.products[i][j] - n * mean[i] * mean[j]) / (n - 1.0);
+                variance += a[i] * a[j] * c;
+            }
+        }
+        Some((mean[0] + b * (1.0 + r), (variance.max(0.0) / n).sqrt()))
     }
 }
 

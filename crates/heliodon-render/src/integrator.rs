@@ -25,7 +25,8 @@
 //!   synthetic objects. With no synthetic object in view of the surface the ratio is exactly
 //!   1, so the surface reproduces the environment exactly.
 //! * [`HoldoutMode::Lecture`]: the lecture's `L_N = L_env(ω) (1/N) Σⱼ V(ωⱼ)`, the background
-//!   scaled by the fraction of N light samples not blocked by synthetic objects.
+//!   scaled by the fraction of N light samples not blocked by synthetic objects, plus what
+//!   the scene's lamps shed on the surface through the holdout material's reflectance.
 
 use glam::Vec3A;
 
@@ -671,6 +672,29 @@ impl RenderScene {
         }
     }
 
+    /// The light the scene's lamps and emissive shapes shed on a holdout point, for the
+    /// lecture's estimator, which has no rendering without objects to scale it by: one
+    /// local-light sample through the holdout material's own reflectance, without MIS (no
+    /// BSDF ray counts the lamps here).
+    fn holdout_lamps(&self, s: &Shading, rng: &mut Rng, settings: &RenderSettings) -> Vec3A {
+        if self.lights.is_empty() {
+            return Vec3A::ZERO;
+        }
+        let u_light = rng.next_f32();
+        let [a, b] = rng.next_2d();
+        let Some(ls) = self
+            .lights
+            .sample_li(s.shadow_origin, u_light, [a, b, rng.next_f32()])
+        else {
+            return Vec3A::ZERO;
+        };
+        let light_only = RenderSettings {
+            mis: false,
+            ..*settings
+        };
+        self.light_sample_contribution(s, &ls, &light_only)
+    }
+
     /// One camera sample: what it saw, and the first surface it hit (for the film's
     /// albedo, normal and depth layers).
     pub(crate) fn camera_sample(
@@ -713,17 +737,24 @@ impl RenderScene {
                     .map(|b| b.eval(ray.dir))
                     .unwrap_or_else(|| self.escaped(ray.dir, camera_prev, settings, false));
                 let s = self.shade(&hit, ray.dir, settings);
-                let (delta, without) = match settings.holdout {
-                    HoldoutMode::Differential => self.holdout_difference(&s, rng, settings),
+                let (delta, without, lamps) = match settings.holdout {
+                    HoldoutMode::Differential => {
+                        let (delta, without) = self.holdout_difference(&s, rng, settings);
+                        (delta, without, Vec3A::ZERO)
+                    }
                     HoldoutMode::Lecture => {
+                        // `L_N = B V̄` as the film's ratio `B (1 + Σδ / Σw)` with
+                        // `δ = B (V − 1)`, `w = B`: the sample's own `B V`, in radiance.
                         let v = self.holdout_visibility(&s, rng);
-                        (Vec3A::splat(v - 1.0), Vec3A::ONE)
+                        let lamps = self.holdout_lamps(&s, rng, settings);
+                        (background * (v - 1.0), background, lamps)
                     }
                 };
                 CameraSample::Holdout {
                     background,
                     delta,
                     without,
+                    lamps,
                 }
             }
             Some(hit) => {
@@ -781,28 +812,15 @@ pub(crate) enum CameraSample {
     Object(Vec3A),
     /// The environment directly.
     Background(Vec3A),
-    /// A holdout: the photograph behind it and one sample each of `L_with − L_without` and
-    /// `L_without`.
+    /// A holdout: the photograph behind it, one sample each of `L_with − L_without` and
+    /// `L_without` (their ratio over the pixel's samples scales the photograph), and light
+    /// added as it is (the lamps on a lecture-mode holdout).
     Holdout {
         background: Vec3A,
         delta: Vec3A,
         without: Vec3A,
+        lamps: Vec3A,
     },
-}
-
-impl CameraSample {
-    /// Rec.709 luminance of what the sample adds to the composite (for a holdout, the
-    /// background changed by this sample's difference), W·m⁻²·sr⁻¹, for per-pixel
-    /// variance estimates.
-    pub(crate) fn luminance(&self) -> f32 {
-        let c = match self {
-            CameraSample::Object(l) | CameraSample::Background(l) => *l,
-            CameraSample::Holdout {
-                background, delta, ..
-            } => *background + *delta,
-        };
-        0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
-    }
 }
 
 /// The first surface a camera ray hit, for the film's auxiliary layers.

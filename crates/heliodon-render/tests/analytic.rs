@@ -682,7 +682,10 @@ fn the_denoiser_removes_noise_without_adding_error() {
     let (a, b) = (shot(4, 1), shot(4, 2));
     let reference = shot(256, 3).image;
     let options = DenoiseOptions::default();
-    let (da, db) = (denoise(&a, &options), denoise(&b, &options));
+    let (da, db) = (
+        denoise(&a, &options).unwrap(),
+        denoise(&b, &options).unwrap(),
+    );
     let noise_before = rms(&a.image, &b.image);
     let noise_after = rms(&da, &db);
     assert!(
@@ -706,7 +709,7 @@ fn the_denoiser_removes_noise_without_adding_error() {
         lights: LocalLights::default(),
     };
     let out = render(&flat, &settings(4), &|_| {});
-    let d = denoise(&out, &options);
+    let d = denoise(&out, &options).unwrap();
     let mut exact = RgbImage::new(8, 8);
     for y in 0..8 {
         for x in 0..8 {
@@ -818,7 +821,7 @@ fn the_denoiser_keeps_the_photograph_on_holdouts() {
         out.depth.iter().all(|d| d.is_finite()),
         "every pixel sees the plane"
     );
-    let d = denoise(&out, &DenoiseOptions::default());
+    let d = denoise(&out, &DenoiseOptions::default()).unwrap();
     let worst = out
         .image
         .pixels()
@@ -889,4 +892,125 @@ fn a_synthetic_emitter_lights_a_holdout() {
             "MIS {mis}: {m:?} vs {want}"
         );
     }
+}
+
+/// A holdout ground with a synthetic sphere's shadow on it, under a uniform sky and the
+/// sun, `scale` times as bright, the ground of reflectance `reflectance`, seen from above the
+/// shadow: for the adaptive-sampling tests on holdouts.
+fn shadowed_holdout(
+    mode: HoldoutMode,
+    reflectance: f32,
+    scale: f32,
+) -> (RenderScene, RenderSettings) {
+    let camera = Camera::look_at(
+        Vec3A::new(0.0, 3.0, 1.0),
+        Vec3A::new(-0.4, 0.0, -0.3),
+        Vec3A::Y,
+        50.0,
+        1.0,
+    )
+    .unwrap();
+    let sky = [0.3 * scale, 0.4 * scale, 0.6 * scale];
+    let scene = RenderScene {
+        geometry: SceneGeometry::new(vec![
+            ground(1000.0),
+            Shape::Sphere(Sphere::new(Vec3A::new(0.0, 0.7, 0.0), 0.7).unwrap()),
+        ])
+        .unwrap(),
+        materials: vec![diffuse(reflectance), diffuse(0.8)],
+        holdout: vec![true, false],
+        camera,
+        environment: Some(uniform_sky(sky)),
+        background: None,
+        sun: Some(SunDisk::from_irradiance(
+            Vec3A::new(0.5, 0.8, 0.3).normalize(),
+            0.0047,
+            Vec3A::splat(5.0 * scale),
+        )),
+        lights: LocalLights::default(),
+    };
+    let settings = RenderSettings {
+        width: 16,
+        height: 16,
+        max_depth: 1,
+        holdout: mode,
+        ..settings(64)
+    };
+    (scene, settings)
+}
+
+/// Adaptive sampling judges a holdout pixel by the error of its composite, `B L_with /
+/// L_without`, which does not depend on the holdout material's reflectance (both
+/// renderings scale with it) nor, relative to the mean, on the light's brightness. So the
+/// samples each pixel takes must not change when the ground's reflectance doubles
+/// (differential rendering; direct light only, so that both renderings are exactly
+/// proportional to it) or when sky and sun are four times as bright (the lecture's
+/// visibility estimator). Before, the test added the holdout's radiance difference, or
+/// the lecture's visibility fraction `V − 1`, to the photograph's radiance as if they were
+/// in its units, and the counts followed the reflectance or the brightness; and the
+/// penumbra must still take more than the two batches of the flat sky-lit ground.
+#[test]
+fn adaptive_sampling_measures_holdouts_in_the_composite_s_units() {
+    use heliodon_render::integrator::{render_adaptive, AdaptiveSampling};
+    let adaptive = AdaptiveSampling {
+        batch: 4,
+        relative_error: 0.03,
+        floor: 1e-6,
+    };
+    let counts = |mode, ground, scale| {
+        let (scene, s) = shadowed_holdout(mode, ground, scale);
+        render_adaptive(&scene, &s, &adaptive, &|_| {}).1
+    };
+    for (mode, a, b) in [
+        (
+            HoldoutMode::Differential,
+            counts(HoldoutMode::Differential, 0.25, 1.0),
+            counts(HoldoutMode::Differential, 0.5, 1.0),
+        ),
+        (
+            HoldoutMode::Lecture,
+            counts(HoldoutMode::Lecture, 0.5, 1.0),
+            counts(HoldoutMode::Lecture, 0.5, 4.0),
+        ),
+    ] {
+        assert_eq!(a, b, "{mode:?}");
+        assert!(a.iter().any(|&n| n > 8), "{mode:?}: {a:?}");
+        assert!(a.contains(&8), "{mode:?}: {a:?}");
+    }
+}
+
+/// A lamp lights a holdout in the lecture's mode too: a holdout plane of reflectance ρ
+/// under a uniform sky of radiance L, a point light of intensity I at height h above it.
+/// Nothing blocks the sky, so the lecture's `L_N` is the background L, and the lamp adds
+/// `ρ I / (π h²)` through the holdout material (the inverse-square test above). Before,
+/// the lecture's holdouts ignored the scene's lamps and showed L alone.
+#[test]
+fn a_lamp_lights_a_lecture_mode_holdout() {
+    use heliodon_render::lights::local::LocalLight;
+    use heliodon_render::lights::point::PointLight;
+    let (sky, rho, intensity) = (0.5f32, 0.3f32, 2.0f32);
+    let scene = RenderScene {
+        geometry: SceneGeometry::new(vec![ground(100.0)]).unwrap(),
+        materials: vec![diffuse(rho)],
+        holdout: vec![true],
+        camera: low_top_camera(),
+        environment: Some(uniform_sky([sky; 3])),
+        background: None,
+        sun: None,
+        lights: LocalLights::new(vec![LocalLight::Point(PointLight {
+            position: Vec3A::new(0.0, 1.0, 0.0),
+            intensity: Vec3A::splat(intensity),
+        })]),
+    };
+    let out = render(
+        &scene,
+        &RenderSettings {
+            holdout: HoldoutMode::Lecture,
+            ..settings(4)
+        },
+        &|_| {},
+    );
+    let want = f64::from(sky + rho * intensity / std::f32::consts::PI);
+    let m = mean(&out);
+    assert!((m[1] / want - 1.0).abs() < 2e-3, "{m:?} vs {want}");
 }

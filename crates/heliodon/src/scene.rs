@@ -350,7 +350,8 @@ impl Scene {
         };
         drop(scene);
         if refinement.denoise {
-            out.image = denoise(&out, &DenoiseOptions::default());
+            out.image = denoise(&out, &DenoiseOptions::default())
+                .map_err(|e| crate::error::Error::Failed(e.to_string()))?;
         }
         let mut alpha = RgbImage::new(out.image.width(), out.image.height());
         for (px, a) in alpha.data_mut().chunks_exact_mut(3).zip(&out.alpha) {

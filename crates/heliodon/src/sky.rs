@@ -3,9 +3,11 @@
 
 use chrono::{DateTime, FixedOffset, NaiveDate};
 use glam::DVec3;
-use heliodon_envmap::disk::add_disk;
+use heliodon_envmap::disk::add_disk_with_profile;
 use heliodon_envmap::projection::ProjectionKind;
 use heliodon_image::RgbImage;
+use heliodon_sky::haze::DEFAULT_TURBIDITY;
+use heliodon_sky::hosek_wilkie::solar_limb_darkening;
 use heliodon_sky::model::{absolute_xyz_of, xyz_to_rgb_radiance};
 use heliodon_sky::solar_disk::mean_angular_radius_rad;
 use heliodon_sky::sun::{default_delta_t_s, position, Algorithm};
@@ -112,20 +114,44 @@ pub fn bake_sky(
 }
 
 /// Paints the solar disk of `model` (its spectral radiance through the model's atmosphere,
-/// the mean angular radius) into a baked sky, towards `sun_direction`.
+/// the mean angular radius) into a baked sky, towards `sun_direction`, limb-darkened
+/// through a clear atmosphere ([`add_sun_in_haze`] with the default turbidity).
 pub fn add_sun(
     image: &mut RgbImage,
     projection: ProjectionKind,
     model: &dyn SkyModel,
     sun_direction: DVec3,
 ) {
+    add_sun_in_haze(image, projection, model, sun_direction, DEFAULT_TURBIDITY);
+}
+
+/// Paints the solar disk of `model` as [`add_sun`] does, with the Sun's limb darkening
+/// seen through an atmosphere of Linke-style `turbidity` (Hosek & Wilkie 2013's solar
+/// radiance function, the profile the renderer's sun uses,
+/// [`heliodon_sky::hosek_wilkie::solar_limb_darkening`]), keeping the model's disk-averaged
+/// radiance and so its irradiance. The disk is uniform where the profile cannot be built.
+pub fn add_sun_in_haze(
+    image: &mut RgbImage,
+    projection: ProjectionKind,
+    model: &dyn SkyModel,
+    sun_direction: DVec3,
+    turbidity: f64,
+) {
     let radiance = xyz_to_rgb_radiance(absolute_xyz_of(|l| model.sun_spectral_radiance(l)));
-    add_disk(
+    let elevation = sun_direction.normalize_or_zero().y.clamp(-1.0, 1.0).asin();
+    let uniform = |_: f64| [1.0; 3];
+    let darkening = solar_limb_darkening(elevation, turbidity);
+    let profile: &(dyn Fn(f64) -> [f64; 3] + Sync) = match &darkening {
+        Some(p) => p,
+        None => &uniform,
+    };
+    add_disk_with_profile(
         image,
         projection.projection(),
         sun_direction,
         mean_angular_radius_rad(),
         radiance,
+        profile,
     );
 }
 
@@ -151,5 +177,53 @@ mod tests {
         let june = NaiveDate::from_ymd_opt(2026, 6, 21).unwrap();
         let (_, warnings) = day_frames(&polar, june, Algorithm::Spa, 2, 0.0).unwrap();
         assert!(warnings[0].contains("stays above"), "{warnings:?}");
+    }
+
+    /// `sky render` paints the Sun limb-darkened: on a 4096-wide latitude-longitude sky
+    /// (0.088° pixels, the disk's radius 3 px) with the sun on a pixel centre at 30°, the
+    /// centre pixel over the one two rows below (r ≈ 0.66, fully inside the disk) is the
+    /// profile's ratio within 2 % and above 1.05 (the observed Sun: 0.8–0.9 of the centre
+    /// at that radius in the visible, Neckel & Labs 1994). Before, the disk was uniform
+    /// (ratio 1).
+    #[test]
+    fn the_painted_sun_is_limb_darkened() {
+        use heliodon_sky::preetham1999::PreethamSky;
+        use heliodon_sky::SkyParams;
+        let projection = ProjectionKind::LatLong;
+        let (w, h) = projection.default_size(4096);
+        let (x0, y0) = (1000u32, h / 2 - 341);
+        let sun = projection
+            .projection()
+            .uv_to_direction(
+                (f64::from(x0) + 0.5) / f64::from(w),
+                (f64::from(y0) + 0.5) / f64::from(h),
+            )
+            .unwrap();
+        let elevation = sun.y.asin();
+        assert!(
+            (elevation.to_degrees() - 30.0).abs() < 0.1,
+            "{}",
+            elevation.to_degrees()
+        );
+        let model = PreethamSky::new(&SkyParams {
+            sun_direction: sun,
+            turbidity: 3.0,
+            ground_albedo: 0.0,
+        })
+        .unwrap();
+        let mut image = RgbImage::new(w, h);
+        add_sun_in_haze(&mut image, projection, &model, sun, 3.0);
+        let (centre, inner) = (image.get(x0, y0), image.get(x0, y0 + 2));
+        let profile = solar_limb_darkening(elevation, 3.0).unwrap();
+        let r = 2.0 * 180.0 / f64::from(h) / mean_angular_radius_rad().to_degrees();
+        for c in 0..3 {
+            let painted = f64::from(centre[c]) / f64::from(inner[c]);
+            let expected = profile(0.0)[c] / profile(r)[c];
+            assert!(painted > 1.05, "channel {c}: {painted}");
+            assert!(
+                (painted / expected - 1.0).abs() < 0.02,
+                "channel {c}: {painted} vs {expected}"
+            );
+        }
     }
 }

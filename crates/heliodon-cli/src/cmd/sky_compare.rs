@@ -21,7 +21,7 @@ use super::sun::algorithm;
 use crate::cli::{ProjectionArg, SkyCompareArgs};
 use crate::report::{facade, input_error, print_json, progress_bar, warn};
 use heliodon::place::parse_date;
-use heliodon::sky::{add_sun, bake_sky, day_frames};
+use heliodon::sky::{add_sun_in_haze, bake_sky, day_frames};
 
 /// Display gamma of the sheet (the exponential operator's `1/γ` encoding).
 const SHEET_GAMMA: f32 = 2.2;
@@ -141,7 +141,14 @@ pub fn run(args: &SkyCompareArgs) -> anyhow::Result<()> {
             label = sky.name().to_string();
             let mut image = bake_sky(sky.as_ref(), projection, args.width, &|_| {});
             let mean = mean_luminance(&image);
-            add_sun(&mut image, projection, sky.as_ref(), column.sun_direction);
+            let turbidity = sky_model::haze(Some(args.turbidity), &args.atmosphere)?.turbidity;
+            add_sun_in_haze(
+                &mut image,
+                projection,
+                sky.as_ref(),
+                column.sun_direction,
+                turbidity,
+            );
             predictions.push(Prediction::of(sky.as_ref(), column));
             tiles.push((image, mean));
             bar.inc(1);

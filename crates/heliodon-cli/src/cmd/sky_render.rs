@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use glam::DVec3;
 use heliodon::place::{parse_date, parse_utc_offset};
-use heliodon::sky::{add_sun, bake_sky, day_frames};
+use heliodon::sky::{add_sun_in_haze, bake_sky, day_frames};
 use heliodon::{Meter, Place, ToneMap};
 use heliodon_envmap::projection::ProjectionKind;
 use heliodon_image::codec::{write, write_png, Format, WriteOptions};
@@ -82,7 +82,9 @@ pub fn run(args: &SkyRenderArgs) -> anyhow::Result<()> {
         )?;
         let mut image = bake_sky(sky.as_ref(), projection, args.width, &|_| bar.inc(1));
         if !args.no_sun {
-            add_sun(&mut image, projection, sky.as_ref(), sun);
+            let turbidity =
+                sky_model::haze(args.model.turbidity, &args.model.atmosphere)?.turbidity;
+            add_sun_in_haze(&mut image, projection, sky.as_ref(), sun, turbidity);
         }
         Ok(image)
     };

@@ -3,8 +3,6 @@
 //! Radiance in W·m⁻²·sr⁻¹, linear Rec.709; pdfs per steradian.
 
 use glam::Vec3A;
-use heliodon_sky::hosek_wilkie::HosekWilkieSun;
-use heliodon_sky::model::{absolute_xyz_of, xyz_to_rgb_radiance};
 
 use super::LightSample;
 use crate::sampling::{uniform_cone, uniform_cone_pdf, Frame};
@@ -150,21 +148,7 @@ impl SunDisk {
     }
 }
 
-/// The Sun's limb darkening in linear Rec.709: the relative RGB radiance at the fraction
-/// `r` of the disk's radius, from Hosek & Wilkie's solar radiance function (2013, "Adding
-/// a Solar-Radiance Function to the Hošek–Wilkie Skylight Model", IEEE CG&A 33(3): per
-/// band a quintic in μ = cos of the angle on the solar surface, `μ = √(1 − r²)`) for the
-/// sun at `sun_elevation_rad` through an atmosphere of `turbidity` (clamped to the model's
-/// 1–10), integrated against the CIE 1931 observer. The darkening is the Sun's own, so it
-/// shapes the disk of every sky model, each keeping its own disk average. `None` if the
-/// model cannot be built.
-pub fn solar_limb_darkening(
-    sun_elevation_rad: f64,
-    turbidity: f64,
-) -> Option<impl Fn(f64) -> [f64; 3]> {
-    let sun = HosekWilkieSun::new(sun_elevation_rad, turbidity.clamp(1.0, 10.0)).ok()?;
-    Some(move |r: f64| xyz_to_rgb_radiance(absolute_xyz_of(|l| sun.spectral_radiance_at(l, r))))
-}
+pub use heliodon_sky::hosek_wilkie::solar_limb_darkening;
 
 #[cfg(test)]
 mod tests {

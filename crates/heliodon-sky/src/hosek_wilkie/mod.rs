@@ -69,7 +69,7 @@ mod sun;
 
 pub use dataset::BANDS;
 pub use sky::{twilight_factor, HosekWilkieSky, TWILIGHT_DEGREES_PER_DECADE, TWILIGHT_END_DEG};
-pub use sun::HosekWilkieSun;
+pub use sun::{solar_limb_darkening, HosekWilkieSun};
 
 use crate::error::SkyError;
 #[cfg(doc)]

@@ -122,6 +122,25 @@ fn visible_fraction(sun_elevation: f64) -> f64 {
     (std::f64::consts::FRAC_PI_2 + h * (1.0 - h * h).sqrt() + h.asin()) / std::f64::consts::PI
 }
 
+/// The Sun's limb darkening in linear Rec.709: the relative RGB radiance at the fraction
+/// `r` of the disk's radius, from Hosek & Wilkie's solar radiance function (2013, per band
+/// a quintic in μ = cos of the angle on the solar surface, `μ = √(1 − r²)`) for the sun at
+/// `sun_elevation_rad` through an atmosphere of `turbidity` (clamped to the model's 1–10),
+/// integrated against the CIE 1931 observer. The darkening is the Sun's own, so it shapes
+/// the disk of every sky model, each keeping its own disk average (the renderer's sun and
+/// the painted disk of a baked sky alike). `None` if the model cannot be built.
+pub fn solar_limb_darkening(
+    sun_elevation_rad: f64,
+    turbidity: f64,
+) -> Option<impl Fn(f64) -> [f64; 3] + Sync> {
+    let sun = HosekWilkieSun::new(sun_elevation_rad, turbidity.clamp(1.0, 10.0)).ok()?;
+    Some(move |r: f64| {
+        crate::model::xyz_to_rgb_radiance(crate::model::absolute_xyz_of(|l| {
+            sun.spectral_radiance_at(l, r)
+        }))
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,8 +5,8 @@ use rayon::prelude::*;
 
 use crate::film::{assemble, PixelSums, RenderOutput};
 use crate::geometry::Ray;
-use crate::integrator::{RenderScene, RenderSettings};
-use crate::rng::Rng;
+use crate::integrator::{PathSampler, RenderScene, RenderSettings};
+use crate::rng::{Dimension, Rng};
 
 /// Adaptive sampling: every pixel takes `batch` samples at a time, up to the settings'
 /// `spp`, and stops once its mean is known well enough: the standard error of its mean
@@ -80,12 +80,13 @@ fn render_pixels(
                     for sample in n..end {
                         let mut rng =
                             Rng::for_pixel_sample(settings.seed, pixel, u64::from(sample));
-                        let [jx, jy] = rng.next_2d();
+                        let [jx, jy] = rng.get_2d(Dimension::FILTER);
                         let dir = scene
                             .camera
                             .direction((x as f32 + jx) / w as f32, (y as f32 + jy) / h as f32);
                         let ray = Ray::infinite(scene.camera.origin(), dir);
-                        let (seen, first) = scene.camera_sample(ray, &mut rng, settings);
+                        let mut sampler = PathSampler::new(rng);
+                        let (seen, first) = scene.camera_sample(ray, &mut sampler, settings);
                         if !sums.add(seen, first) {
                             discarded += 1;
                         }

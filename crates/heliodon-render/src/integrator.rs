@@ -36,7 +36,7 @@ use crate::geometry::terminator::offset_ray_origin;
 use crate::geometry::{Hit, Ray};
 use crate::lights::local::LocalLights;
 use crate::lights::{EnvironmentLight, LightSample, SunDisk};
-use crate::rng::Rng;
+use crate::rng::{Dimension, Rng, SampleUse};
 use crate::sampling::{power_heuristic, Frame};
 use crate::SceneGeometry;
 
@@ -276,37 +276,46 @@ impl RenderScene {
     fn draw_direct(
         &self,
         s: &Shading,
-        rng: &mut Rng,
+        sampler: &mut PathSampler,
         settings: &RenderSettings,
         upper: bool,
     ) -> DrawnLights {
         let mut drawn = DrawnLights {
-            sun: self.sun.as_ref().map(|sun| sun.sample(rng.next_2d())),
+            sun: self
+                .sun
+                .as_ref()
+                .map(|sun| sun.sample(sampler.get_2d(SampleUse::Sun))),
             environment: None,
-            local: None,
+            local: self.sample_local_light(s.shadow_origin, sampler),
             lecture: None,
         };
-        if !self.lights.is_empty() {
-            let u_light = rng.next_f32();
-            let [a, b] = rng.next_2d();
-            drawn.local = self
-                .lights
-                .sample_li(s.shadow_origin, u_light, [a, b, rng.next_f32()]);
-        }
         if let Some(env) = &self.environment {
             match settings.environment_estimator {
                 EnvironmentEstimator::ImportanceSampled => {
                     // An opaque surface receives nothing from below its geometric normal
                     // (`light_sample_contribution`): skip those samples' radiance lookup.
                     let above = (!s.material.transmits()).then_some(s.ng);
-                    drawn.environment = env.finish_sample(env.start_sample(rng, upper), above);
+                    let bits = sampler.get_2d_bits(SampleUse::Environment);
+                    drawn.environment = env.finish_sample(env.start_sample(bits, upper), above);
                 }
                 EnvironmentEstimator::Lecture { directions } => {
-                    drawn.lecture = Some(self.lecture_environment(s, env, directions.max(1), rng));
+                    drawn.lecture =
+                        Some(self.lecture_environment(s, env, directions.max(1), &mut sampler.rng));
                 }
             }
         }
         drawn
+    }
+
+    /// A local light chosen by the light sampler and a point on it, seen from `p`.
+    fn sample_local_light(&self, p: Vec3A, sampler: &mut PathSampler) -> Option<LightSample> {
+        if self.lights.is_empty() {
+            return None;
+        }
+        let u_light = sampler.get_1d(SampleUse::LightChoice);
+        let u_triangle = sampler.get_1d(SampleUse::LocalLightTriangle);
+        let [a, b] = sampler.get_2d(SampleUse::LocalLight);
+        self.lights.sample_li(p, u_light, [u_triangle, a, b])
     }
 
     /// Whether the environment sample at `s` comes from the table over the upper hemisphere
@@ -421,7 +430,12 @@ impl RenderScene {
     }
 
     /// Radiance along a path by path tracing, from `start` on.
-    fn radiance(&self, start: PathStart, rng: &mut Rng, settings: &RenderSettings) -> Vec3A {
+    fn radiance(
+        &self,
+        start: PathStart,
+        sampler: &mut PathSampler,
+        settings: &RenderSettings,
+    ) -> Vec3A {
         let PathStart {
             mut ray,
             mut first,
@@ -462,11 +476,12 @@ impl RenderScene {
             // rays, which do: the random numbers of the lights, then of the BSDF.
             let s = self.shade(&hit, ray.dir, settings);
             let upper = self.faces_up(&s, settings);
+            sampler.bounce = depth;
             let drawn =
-                (!s.material.is_delta()).then(|| self.draw_direct(&s, rng, settings, upper));
-            let u = rng.next_2d();
+                (!s.material.is_delta()).then(|| self.draw_direct(&s, sampler, settings, upper));
+            let u = sampler.get_2d(SampleUse::Bsdf);
             let u_lobe = if s.material.samples_lobe() {
-                rng.next_f32()
+                sampler.get_1d(SampleUse::BsdfLobe)
             } else {
                 0.0
             };
@@ -492,7 +507,7 @@ impl RenderScene {
             depth += 1;
             if depth >= settings.rr_depth {
                 let survive = beta.max_element().min(0.95);
-                if rng.next_f32() >= survive {
+                if sampler.get_1d(SampleUse::Roulette) >= survive {
                     break;
                 }
                 beta /= survive;
@@ -540,7 +555,7 @@ impl RenderScene {
     fn holdout_difference(
         &self,
         s: &Shading,
-        rng: &mut Rng,
+        sampler: &mut PathSampler,
         settings: &RenderSettings,
     ) -> (Vec3A, Vec3A) {
         let mut delta = Vec3A::ZERO;
@@ -573,31 +588,24 @@ impl RenderScene {
             }
         };
         if let Some(sun) = &self.sun {
-            let ls = sun.sample(rng.next_2d());
+            let ls = sun.sample(sampler.get_2d(SampleUse::Sun));
             light(&ls, &mut delta, &mut without);
         }
         if let Some(env) = &self.environment {
-            if let Some(ls) = env.sample_rng(rng) {
+            if let Some(ls) = env.sample_u32(sampler.get_2d_bits(SampleUse::Environment)) {
                 light(&ls, &mut delta, &mut without);
             }
         }
         // The scene's own lights are synthetic: what reaches the surface from them is in
         // `L_with` only (sampled as at any vertex, so that BSDF rays that hit an emitter
         // weigh against it in `radiance`).
-        if !self.lights.is_empty() {
-            let u_light = rng.next_f32();
-            let [a, b] = rng.next_2d();
-            if let Some(ls) =
-                self.lights
-                    .sample_li(s.shadow_origin, u_light, [a, b, rng.next_f32()])
-            {
-                delta += self.light_sample_contribution(s, &ls, settings);
-            }
+        if let Some(ls) = self.sample_local_light(s.shadow_origin, sampler) {
+            delta += self.light_sample_contribution(s, &ls, settings);
         }
         // A BSDF ray sees the lights in `without`; where it hits a synthetic object, `with`
         // sees the object instead.
-        let u = rng.next_2d();
-        let u_lobe = rng.next_f32();
+        let u = sampler.get_2d(SampleUse::Bsdf);
+        let u_lobe = sampler.get_1d(SampleUse::BsdfLobe);
         if let Some(bs) = s.material.sample(s.wo_local, u, u_lobe) {
             let wi = s.frame.to_world(bs.wi);
             if wi.dot(s.ng) > 0.0 {
@@ -627,7 +635,7 @@ impl RenderScene {
                             prev,
                             camera: false,
                         };
-                        let with = self.radiance(start, rng, settings);
+                        let with = self.radiance(start, sampler, settings);
                         delta += bs.weight * with - lights;
                     }
                 }
@@ -676,16 +684,13 @@ impl RenderScene {
     /// lecture's estimator, which has no rendering without objects to scale it by: one
     /// local-light sample through the holdout material's own reflectance, without MIS (no
     /// BSDF ray counts the lamps here).
-    fn holdout_lamps(&self, s: &Shading, rng: &mut Rng, settings: &RenderSettings) -> Vec3A {
-        if self.lights.is_empty() {
-            return Vec3A::ZERO;
-        }
-        let u_light = rng.next_f32();
-        let [a, b] = rng.next_2d();
-        let Some(ls) = self
-            .lights
-            .sample_li(s.shadow_origin, u_light, [a, b, rng.next_f32()])
-        else {
+    fn holdout_lamps(
+        &self,
+        s: &Shading,
+        sampler: &mut PathSampler,
+        settings: &RenderSettings,
+    ) -> Vec3A {
+        let Some(ls) = self.sample_local_light(s.shadow_origin, sampler) else {
             return Vec3A::ZERO;
         };
         let light_only = RenderSettings {
@@ -700,7 +705,7 @@ impl RenderScene {
     pub(crate) fn camera_sample(
         &self,
         ray: Ray,
-        rng: &mut Rng,
+        sampler: &mut PathSampler,
         settings: &RenderSettings,
     ) -> (CameraSample, Option<FirstHit>) {
         let hit = self.geometry.intersect(&ray);
@@ -713,14 +718,17 @@ impl RenderScene {
             },
             depth: h.t * ray.dir.length(),
         });
-        (self.camera_sample_seeing(ray, hit, rng, settings), first)
+        (
+            self.camera_sample_seeing(ray, hit, sampler, settings),
+            first,
+        )
     }
 
     fn camera_sample_seeing(
         &self,
         ray: Ray,
         hit: Option<Hit>,
-        rng: &mut Rng,
+        sampler: &mut PathSampler,
         settings: &RenderSettings,
     ) -> CameraSample {
         let camera_prev = Previous {
@@ -739,14 +747,14 @@ impl RenderScene {
                 let s = self.shade(&hit, ray.dir, settings);
                 let (delta, without, lamps) = match settings.holdout {
                     HoldoutMode::Differential => {
-                        let (delta, without) = self.holdout_difference(&s, rng, settings);
+                        let (delta, without) = self.holdout_difference(&s, sampler, settings);
                         (delta, without, Vec3A::ZERO)
                     }
                     HoldoutMode::Lecture => {
                         // `L_N = B V̄` as the film's ratio `B (1 + Σδ / Σw)` with
                         // `δ = B (V − 1)`, `w = B`: the sample's own `B V`, in radiance.
-                        let v = self.holdout_visibility(&s, rng);
-                        let lamps = self.holdout_lamps(&s, rng, settings);
+                        let v = self.holdout_visibility(&s, &mut sampler.rng);
+                        let lamps = self.holdout_lamps(&s, sampler, settings);
                         (background * (v - 1.0), background, lamps)
                     }
                 };
@@ -765,10 +773,38 @@ impl RenderScene {
                     prev: camera_prev,
                     camera: true,
                 };
-                CameraSample::Object(self.radiance(start, rng, settings))
+                CameraSample::Object(self.radiance(start, sampler, settings))
             }
             None => CameraSample::Background(self.escaped(ray.dir, camera_prev, settings, true)),
         }
+    }
+}
+
+/// The random numbers of one camera sample's path: its stream and the bounce whose named
+/// dimensions ([`Dimension::at`]) the next draws take.
+pub(crate) struct PathSampler {
+    /// The (pixel, sample) stream; unnamed draws (the lecture's loops) take its PCG part.
+    pub rng: Rng,
+    /// The current bounce (0: the surface the camera ray hit).
+    pub bounce: u32,
+}
+
+impl PathSampler {
+    /// A path's sampler at bounce 0.
+    pub(crate) fn new(rng: Rng) -> Self {
+        Self { rng, bounce: 0 }
+    }
+
+    fn get_1d(&mut self, use_: SampleUse) -> f32 {
+        self.rng.get_1d(Dimension::at(use_, self.bounce))
+    }
+
+    fn get_2d(&mut self, use_: SampleUse) -> [f32; 2] {
+        self.rng.get_2d(Dimension::at(use_, self.bounce))
+    }
+
+    fn get_2d_bits(&mut self, use_: SampleUse) -> [u32; 2] {
+        self.rng.get_2d_bits(Dimension::at(use_, self.bounce))
     }
 }
 

@@ -2,15 +2,21 @@
 //! scene seed, so an image is the same for a seed whatever the number of threads or the order
 //! in which tiles are rendered.
 //!
-//! The render loop's streams ([`Rng::for_pixel_sample`]) draw their first
-//! [`SOBOL_DIMENSIONS`] dimensions (one per [`Rng::next_2d`], [`Rng::next_2d_bits`] or
-//! [`Rng::next_f32`] call) from a shuffled, Owen-scrambled Sobol' sequence instead of PCG
-//! (Burley 2020, "Practical Hash-based Owen Scrambling", JCGT 9(4), §3–4: each call is one
-//! "padded" 1-D or 2-D dimension, the sample index shuffled per pixel and dimension by a
-//! nested uniform scramble, the first two Sobol' dimensions scrambled the same way). The
-//! samples of one pixel then stratify every such dimension (for a power-of-two sample count
-//! the 2-D points of one dimension form a (0, m, 2)-net) while each point stays uniformly
-//! distributed, so estimates stay unbiased with less variance than independent samples.
+//! The render loop's streams ([`Rng::for_pixel_sample`]) draw their named sample
+//! dimensions ([`Dimension`]: the camera's filter offset, then per bounce the sun, light
+//! choice, local-light point, environment, BSDF direction and lobe, and Russian roulette,
+//! in fixed slots) from a shuffled, Owen-scrambled Sobol' sequence (Burley 2020, "Practical
+//! Hash-based Owen Scrambling", JCGT 9(4), §3–4: each dimension is one "padded" 1-D or 2-D
+//! dimension, the sample index shuffled per pixel and dimension by a nested uniform
+//! scramble, the first two Sobol' dimensions scrambled the same way). As in pbrt-v4's
+//! samplers (`base/sampler.h`: `Get1D`, `Get2D`, `GetPixel2D` with a dimension per use), a
+//! use's numbers do not depend on which other draws happened before it, so adding a light
+//! or skipping a lobe choice does not shift every later dimension. The samples of one
+//! pixel stratify every such dimension (for a power-of-two sample count the 2-D points of
+//! one dimension form a (0, m, 2)-net) while each point stays uniformly distributed, so
+//! estimates stay unbiased with less variance than independent samples. Dimensions past
+//! [`SOBOL_DIMENSIONS`] (deep bounces) and the unnamed draws ([`Rng::next_f32`],
+//! [`Rng::next_2d`]: loops of the lecture's estimators) are PCG.
 
 /// SplitMix64 finaliser (Steele, Lea & Flood 2014, "Fast splittable pseudorandom number
 /// generators"): a bijective 64-bit hash with good avalanche, used to derive stream seeds.
@@ -21,12 +27,54 @@ fn splitmix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Dimensions (calls) of a [`Rng::for_pixel_sample`] stream drawn from the scrambled Sobol'
-/// sequence; later ones are PCG. The camera ray takes one, each bounce of the path tracer
-/// two (light and BSDF; a third for a dielectric's lobe choice) and the Russian roulette
-/// one; past the first two bounces the stratification no longer lowers the error
-/// measurably (bench/mitsuba).
-pub const SOBOL_DIMENSIONS: u32 = 16;
+/// What a sample dimension is used for at one bounce ([`Dimension::at`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SampleUse {
+    /// A direction in the sun's disk (2-D).
+    Sun = 0,
+    /// Which local light to sample (1-D).
+    LightChoice = 1,
+    /// A point on the chosen local light (2-D).
+    LocalLight = 2,
+    /// Which triangle of an emissive mesh (1-D).
+    LocalLightTriangle = 3,
+    /// A direction from the environment's tables (2-D, 32-bit).
+    Environment = 4,
+    /// The BSDF's sampled direction (2-D).
+    Bsdf = 5,
+    /// The BSDF's lobe (reflection or transmission, 1-D).
+    BsdfLobe = 6,
+    /// Russian roulette (1-D).
+    Roulette = 7,
+}
+
+/// Slots per bounce, one per [`SampleUse`].
+const USES_PER_BOUNCE: u32 = 8;
+
+/// A named sample dimension of a render stream: the camera's filter offset, or one
+/// [`SampleUse`] at one bounce (bounce 0 is the surface the camera ray hits).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Dimension(u32);
+
+impl Dimension {
+    /// The offset of the camera ray in the pixel, drawn from the reconstruction filter
+    /// (2-D).
+    pub const FILTER: Dimension = Dimension(0);
+
+    /// The dimension of `use_` at `bounce`.
+    pub const fn at(use_: SampleUse, bounce: u32) -> Dimension {
+        Dimension(
+            1 + bounce
+                .saturating_mul(USES_PER_BOUNCE)
+                .saturating_add(use_ as u32),
+        )
+    }
+}
+
+/// Dimensions of a [`Rng::for_pixel_sample`] stream drawn from the scrambled Sobol'
+/// sequence: the filter and the first two bounces; deeper ones are PCG, where the
+/// stratification no longer lowers the error measurably (bench/mitsuba).
+pub const SOBOL_DIMENSIONS: u32 = 1 + 2 * USES_PER_BOUNCE;
 
 /// The Laine–Karras permutation (Burley 2020, §3, after Laine & Karras 2011,
 /// "Stratified sampling for stochastic transparency"): a hash in which each output bit
@@ -91,45 +139,42 @@ fn bits_to_unit(b: u32) -> f32 {
     (b >> 8) as f32 * (1.0 / 16_777_216.0)
 }
 
-/// The Sobol' part of a render stream: the bit-reversed sample index, the pixel seed and
-/// the next dimension.
+/// The Sobol' part of a render stream: the bit-reversed sample index and the pixel seed.
 #[derive(Clone, Copy, Debug)]
 struct Sobol {
     reversed_index: u32,
     seed: u64,
-    dimension: u32,
 }
 
 impl Sobol {
-    /// The next dimension's seed and its shuffled sample index, or `None` past
+    /// Dimension `d`'s seed and its shuffled sample index, or `None` past
     /// [`SOBOL_DIMENSIONS`]. The shuffle is the nested uniform scramble of the index
     /// (Burley 2020, §4), `reverse(LK(reverse(i)))`, with the reversal of `i` done once
     /// per stream.
     #[inline]
-    fn next_index(&mut self) -> Option<(u64, u32)> {
-        if self.dimension >= SOBOL_DIMENSIONS {
+    fn index(&self, d: Dimension) -> Option<(u64, u32)> {
+        if d.0 >= SOBOL_DIMENSIONS {
             return None;
         }
-        let h = splitmix64(self.seed ^ u64::from(self.dimension).wrapping_mul(0x9E37_79B9));
-        self.dimension += 1;
+        let h = splitmix64(self.seed ^ u64::from(d.0).wrapping_mul(0x9E37_79B9));
         Some((
             h,
             laine_karras(self.reversed_index, h as u32).reverse_bits(),
         ))
     }
 
-    /// The next dimension's first coordinate as a 32-bit fraction: the scrambled first
-    /// Sobol' dimension `reverse(LK(reverse(reverse(i))))` = `reverse(LK(i))`.
+    /// Dimension `d`'s first coordinate as a 32-bit fraction: the scrambled first Sobol'
+    /// dimension `reverse(LK(reverse(reverse(i))))` = `reverse(LK(i))`.
     #[inline]
-    fn next_1d(&mut self) -> Option<u32> {
-        let (h, i) = self.next_index()?;
+    fn get_1d(&self, d: Dimension) -> Option<u32> {
+        let (h, i) = self.index(d)?;
         Some(laine_karras(i, (h >> 32) as u32).reverse_bits())
     }
 
-    /// The next dimension's 2-D point as 32-bit fractions.
+    /// Dimension `d`'s 2-D point as 32-bit fractions.
     #[inline]
-    fn next_2d(&mut self) -> Option<[u32; 2]> {
-        let (h, i) = self.next_index()?;
+    fn get_2d(&self, d: Dimension) -> Option<[u32; 2]> {
+        let (h, i) = self.index(d)?;
         let h2 = splitmix64(h);
         Some([
             laine_karras(i, (h >> 32) as u32).reverse_bits(),
@@ -165,25 +210,44 @@ impl Rng {
     }
 
     /// The stream of sample `sample` of pixel `pixel` for the render loop: the PCG stream of
-    /// [`Rng::for_sample`] behind the first [`SOBOL_DIMENSIONS`] dimensions of a scrambled
-    /// Sobol' sequence shared by the pixel's samples (module docs). The samples of a pixel
-    /// are stratified against each other when `sample` runs over `0..n`.
+    /// [`Rng::for_sample`] behind the named dimensions of a scrambled Sobol' sequence
+    /// shared by the pixel's samples (module docs). The samples of a pixel are stratified
+    /// against each other when `sample` runs over `0..n`.
     pub fn for_pixel_sample(seed: u64, pixel: u64, sample: u64) -> Self {
         let mut rng = Self::for_sample(seed, pixel, sample);
         rng.sobol = Some(Sobol {
             reversed_index: (sample as u32).reverse_bits(),
             seed: splitmix64(splitmix64(seed) ^ pixel),
-            dimension: 0,
         });
         rng
     }
 
-    /// Two uniform 32-bit numbers, one dimension (module docs).
-    pub fn next_2d_bits(&mut self) -> [u32; 2] {
-        match self.sobol.as_mut().and_then(Sobol::next_2d) {
+    /// Dimension `d` as two uniform 32-bit numbers (PCG past the Sobol' dimensions or on a
+    /// stream without them).
+    pub fn get_2d_bits(&mut self, d: Dimension) -> [u32; 2] {
+        match self.sobol.as_ref().and_then(|s| s.get_2d(d)) {
             Some(p) => p,
             None => [self.next_u32(), self.next_u32()],
         }
+    }
+
+    /// Dimension `d` as a uniform float in [0, 1) with 24 random bits (never 1.0).
+    pub fn get_1d(&mut self, d: Dimension) -> f32 {
+        match self.sobol.as_ref().and_then(|s| s.get_1d(d)) {
+            Some(x) => bits_to_unit(x),
+            None => bits_to_unit(self.next_u32()),
+        }
+    }
+
+    /// Dimension `d` as two uniform floats in [0, 1).
+    pub fn get_2d(&mut self, d: Dimension) -> [f32; 2] {
+        let [a, b] = self.get_2d_bits(d);
+        [bits_to_unit(a), bits_to_unit(b)]
+    }
+
+    /// Two uniform 32-bit numbers from the PCG stream (no named dimension).
+    pub fn next_2d_bits(&mut self) -> [u32; 2] {
+        [self.next_u32(), self.next_u32()]
     }
 
     /// The next 32 random bits (PCG; not a Sobol' dimension).
@@ -197,18 +261,14 @@ impl Rng {
         xorshifted.rotate_right(rot)
     }
 
-    /// A uniform float in [0, 1) with 24 random bits (never 1.0); one dimension.
+    /// A uniform float in [0, 1) with 24 random bits (never 1.0), from the PCG stream.
     pub fn next_f32(&mut self) -> f32 {
-        match self.sobol.as_mut().and_then(Sobol::next_1d) {
-            Some(x) => bits_to_unit(x),
-            None => bits_to_unit(self.next_u32()),
-        }
+        bits_to_unit(self.next_u32())
     }
 
-    /// Two uniform floats in [0, 1); one dimension.
+    /// Two uniform floats in [0, 1) from the PCG stream.
     pub fn next_2d(&mut self) -> [f32; 2] {
-        let [a, b] = self.next_2d_bits();
-        [bits_to_unit(a), bits_to_unit(b)]
+        [self.next_f32(), self.next_f32()]
     }
 }
 
@@ -242,10 +302,17 @@ mod tests {
     fn pixel_streams_are_stratified_nets() {
         let n = 16u64;
         let (mut sum, mut count) = ([0.0f64; 2], 0u32);
+        let dimensions = [
+            Dimension::FILTER,
+            Dimension::at(SampleUse::Sun, 0),
+            Dimension::at(SampleUse::Bsdf, 0),
+            Dimension::at(SampleUse::Environment, 1),
+            Dimension::at(SampleUse::Roulette, 1),
+        ];
         for pixel in 0..64u64 {
             let mut rngs: Vec<Rng> = (0..n).map(|s| Rng::for_pixel_sample(9, pixel, s)).collect();
-            for _dimension in 0..8 {
-                let points: Vec<[f32; 2]> = rngs.iter_mut().map(Rng::next_2d).collect();
+            for d in dimensions {
+                let points: Vec<[f32; 2]> = rngs.iter_mut().map(|r| r.get_2d(d)).collect();
                 for a in 0..=4 {
                     let (gx, gy) = (1u32 << a, 1u32 << (4 - a));
                     let mut cells = vec![0u32; 16];
@@ -258,7 +325,7 @@ mod tests {
                     }
                     assert!(cells.iter().all(|&c| c == 1), "{pixel} {a}: {cells:?}");
                 }
-                let ones: Vec<f32> = rngs.iter_mut().map(Rng::next_f32).collect();
+                let ones: Vec<f32> = rngs.iter_mut().map(|r| r.get_1d(d)).collect();
                 let mut cells = vec![0u32; 16];
                 for x in ones {
                     cells[(x * 16.0) as usize] += 1;
@@ -266,17 +333,33 @@ mod tests {
                 assert!(cells.iter().all(|&c| c == 1), "{cells:?}");
             }
         }
-        // Mean of 64 · 8 · 5 · 16 stratified points: well within 1 % of ½.
+        // Mean of 64 · 5 · 5 · 16 stratified points: well within 1 % of ½.
         for s in sum {
             assert!((s / f64::from(count) - 0.5).abs() < 0.01);
         }
         // Beyond the Sobol' dimensions: the PCG stream of `for_sample`.
         let mut a = Rng::for_pixel_sample(1, 2, 3);
-        for _ in 0..SOBOL_DIMENSIONS {
-            a.next_f32();
-        }
         let mut b = Rng::for_sample(1, 2, 3);
-        assert_eq!(a.next_f32(), b.next_f32());
+        assert_eq!(a.get_1d(Dimension::at(SampleUse::Bsdf, 2)), b.next_f32());
+    }
+
+    /// A named dimension's numbers do not depend on the draws before it (pbrt-v4's
+    /// dimension-per-use sampling): the BSDF's point at bounce 0 is the same whether or
+    /// not the lights were drawn first, and distinct uses and bounces differ.
+    #[test]
+    fn named_dimensions_do_not_depend_on_call_order() {
+        let bsdf = Dimension::at(SampleUse::Bsdf, 0);
+        let mut plain = Rng::for_pixel_sample(5, 6, 7);
+        let want = plain.get_2d(bsdf);
+        let mut busy = Rng::for_pixel_sample(5, 6, 7);
+        busy.get_2d(Dimension::at(SampleUse::Sun, 0));
+        busy.get_1d(Dimension::at(SampleUse::LightChoice, 0));
+        busy.next_2d();
+        assert_eq!(busy.get_2d(bsdf), want);
+        let other = Rng::for_pixel_sample(5, 6, 7).get_2d(Dimension::at(SampleUse::Bsdf, 1));
+        assert_ne!(other, want);
+        let sun = Rng::for_pixel_sample(5, 6, 7).get_2d(Dimension::at(SampleUse::Sun, 0));
+        assert_ne!(sun, want);
     }
 
     /// The byte tables give the second Sobol' dimension: with direction numbers

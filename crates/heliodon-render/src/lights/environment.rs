@@ -92,16 +92,22 @@ impl EnvironmentLight {
     /// [`Rng::next_2d_bits`]; `EnvironmentSampler::sample_bits`): each picks a row or a
     /// column from its high bits and the offset inside it from the next 24.
     pub fn sample_rng(&self, rng: &mut Rng) -> Option<LightSample> {
-        self.sample_bits(rng.next_2d_bits(), |_| true)
+        self.sample_u32(rng.next_2d_bits())
     }
 
-    /// The first half of [`EnvironmentLight::sample_rng`] (the same draws from `rng`): the
-    /// table reads, which the caller overlaps with independent work before
+    /// Samples a direction from two 32-bit uniforms (a named sample dimension,
+    /// [`Rng::get_2d_bits`]), as [`EnvironmentLight::sample_rng`] does.
+    pub fn sample_u32(&self, bits: [u32; 2]) -> Option<LightSample> {
+        self.sample_bits(bits, |_| true)
+    }
+
+    /// The first half of [`EnvironmentLight::sample_u32`] (from the same two 32-bit
+    /// uniforms `bits`): the table reads, which the caller overlaps with independent work before
     /// [`EnvironmentLight::finish_sample`]. With `upper`, from the table over the
     /// directions above the horizon (`heliodon_envmap`'s `EnvironmentSampler::start_draw`),
     /// for a surface facing up; weight with [`EnvironmentLight::eval_pdf`]'s same `upper`.
-    pub fn start_sample(&self, rng: &mut Rng, upper: bool) -> EnvironmentDraw {
-        self.sampler.start_draw(rng.next_2d_bits(), upper)
+    pub fn start_sample(&self, bits: [u32; 2], upper: bool) -> EnvironmentDraw {
+        self.sampler.start_draw(bits, upper)
     }
 
     /// Whether [`EnvironmentLight::start_sample`] can draw from the upper table (else

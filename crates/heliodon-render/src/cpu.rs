@@ -4,6 +4,7 @@
 use rayon::prelude::*;
 
 use crate::film::{assemble, PixelSums, RenderOutput};
+use crate::filter::FilterSampler;
 use crate::geometry::Ray;
 use crate::integrator::{PathSampler, RenderScene, RenderSettings};
 use crate::rng::{Dimension, Rng};
@@ -65,6 +66,7 @@ fn render_pixels(
     let spp = settings.spp.max(1);
     let batch = adaptive.map_or(spp, |a| a.batch.max(1));
     let done = std::sync::atomic::AtomicU32::new(0);
+    let filter = FilterSampler::new(settings.filter);
     let rows: Vec<_> = (0..h)
         .into_par_iter()
         .map(|y| {
@@ -80,14 +82,15 @@ fn render_pixels(
                     for sample in n..end {
                         let mut rng =
                             Rng::for_pixel_sample(settings.seed, pixel, u64::from(sample));
-                        let [jx, jy] = rng.get_2d(Dimension::FILTER);
-                        let dir = scene
-                            .camera
-                            .direction((x as f32 + jx) / w as f32, (y as f32 + jy) / h as f32);
+                        let ([dx, dy], weight) = filter.sample(rng.get_2d(Dimension::FILTER));
+                        let dir = scene.camera.direction(
+                            (x as f32 + 0.5 + dx) / w as f32,
+                            (y as f32 + 0.5 + dy) / h as f32,
+                        );
                         let ray = Ray::infinite(scene.camera.origin(), dir);
                         let mut sampler = PathSampler::new(rng);
                         let (seen, first) = scene.camera_sample(ray, &mut sampler, settings);
-                        if !sums.add(seen, first) {
+                        if !sums.add(seen, first, weight) {
                             discarded += 1;
                         }
                     }
@@ -98,7 +101,7 @@ fn render_pixels(
                         }
                     }
                 }
-                row.push(sums.resolve(n));
+                row.push(sums.resolve());
                 counts.push(n);
             }
             progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);

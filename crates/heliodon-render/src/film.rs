@@ -1,7 +1,9 @@
-//! The film: per-pixel accumulation of camera samples into the image's layers, with a box
-//! reconstruction filter (each sample counts for the pixel it was taken in, equally):
-//! the composite and its holdout shadow matte, alpha, and the auxiliary layers a denoiser
-//! reads (albedo, normal, depth of the first surface hit).
+//! The film: per-pixel accumulation of camera samples into the image's layers: the
+//! composite and its holdout shadow matte, alpha, and the auxiliary layers a denoiser
+//! reads (albedo, normal, depth of the first surface hit). Each sample counts for the
+//! pixel it was taken in with the weight its reconstruction filter gave it
+//! ([`crate::filter`], filter importance sampling): the radiance layers are weighted
+//! means, `Σ wᵢ Lᵢ / Σ wᵢ` (pbrt-v4's `RGBFilm`); the guide layers plain means.
 
 use glam::Vec3A;
 use heliodon_image::RgbImage;
@@ -41,6 +43,10 @@ pub(crate) struct PixelSums {
     without: Vec3A,
     /// Light the scene's lamps add to holdouts, unscaled ([`CameraSample::Holdout`]).
     lamps: Vec3A,
+    /// Sum of the filter weights of the samples added.
+    weight: f32,
+    /// Samples added.
+    count: u32,
     moments: Moments,
     albedo: Vec3A,
     normal: Vec3A,
@@ -59,11 +65,19 @@ pub(crate) struct Pixel {
 }
 
 impl PixelSums {
-    /// Adds one camera sample; false (and nothing added) if it is not finite.
-    pub(crate) fn add(&mut self, sample: CameraSample, first: Option<FirstHit>) -> bool {
-        if !self.add_radiance(sample) {
+    /// Adds one camera sample of filter weight `weight`; false (and nothing added) if it
+    /// is not finite.
+    pub(crate) fn add(
+        &mut self,
+        sample: CameraSample,
+        first: Option<FirstHit>,
+        weight: f32,
+    ) -> bool {
+        if !weight.is_finite() || !self.add_radiance(sample, weight) {
             return false;
         }
+        self.weight += weight;
+        self.count += 1;
         if let Some(f) = first {
             self.albedo += f.albedo;
             self.normal += f.normal;
@@ -73,16 +87,17 @@ impl PixelSums {
         true
     }
 
-    fn add_radiance(&mut self, sample: CameraSample) -> bool {
+    fn add_radiance(&mut self, sample: CameraSample, w: f32) -> bool {
+        let wd = f64::from(w);
         match sample {
             CameraSample::Object(l) if l.is_finite() => {
-                self.direct += l;
-                self.alpha += 1.0;
-                self.moments.add([luminance(l), 0.0, 0.0, 0.0]);
+                self.direct += w * l;
+                self.alpha += w;
+                self.moments.add([wd * luminance(l), 0.0, 0.0, 0.0]);
             }
             CameraSample::Background(l) if l.is_finite() => {
-                self.direct += l;
-                self.moments.add([luminance(l), 0.0, 0.0, 0.0]);
+                self.direct += w * l;
+                self.moments.add([wd * luminance(l), 0.0, 0.0, 0.0]);
             }
             CameraSample::Holdout {
                 background,
@@ -94,15 +109,15 @@ impl PixelSums {
                 && without.is_finite()
                 && lamps.is_finite() =>
             {
-                self.holdout_background += background;
-                self.delta += delta;
-                self.without += without;
-                self.lamps += lamps;
+                self.holdout_background += w * background;
+                self.delta += w * delta;
+                self.without += w * without;
+                self.lamps += w * lamps;
                 self.moments.add([
-                    luminance(lamps),
-                    luminance(background),
-                    luminance(delta),
-                    luminance(without),
+                    wd * luminance(lamps),
+                    wd * luminance(background),
+                    wd * luminance(delta),
+                    wd * luminance(without),
                 ]);
             }
             _ => return false,
@@ -116,10 +131,16 @@ impl PixelSums {
         self.moments.ratio_error()
     }
 
-    /// The layers averaged over `spp` samples.
-    pub(crate) fn resolve(&self, spp: u32) -> Pixel {
-        let (composite, alpha, shadow) = self.resolve_radiance(spp);
-        let k = 1.0 / spp as f32;
+    /// The layers: radiance, alpha and shadow matte as filter-weighted means, the guides
+    /// as plain means over the samples added (zero where none was, or where the weights
+    /// cancel).
+    pub(crate) fn resolve(&self) -> Pixel {
+        let (composite, alpha, shadow) = self.resolve_radiance();
+        let k = if self.count > 0 {
+            1.0 / self.count as f32
+        } else {
+            0.0
+        };
         let depth = if self.surface_samples > 0 {
             self.depth / self.surface_samples as f32
         } else {
@@ -135,16 +156,24 @@ impl PixelSums {
         }
     }
 
-    /// (composite, alpha, shadow matte) averaged over `spp` samples.
-    fn resolve_radiance(&self, spp: u32) -> (Vec3A, f32, Vec3A) {
-        let k = 1.0 / spp as f32;
+    /// (composite, alpha, shadow matte).
+    fn resolve_radiance(&self) -> (Vec3A, f32, Vec3A) {
+        let k = if self.weight > 0.0 {
+            1.0 / self.weight
+        } else {
+            0.0
+        };
         let ratio = Vec3A::select(
             self.without.cmpgt(Vec3A::ZERO),
             (Vec3A::ONE + self.delta / self.without).max(Vec3A::ZERO),
             Vec3A::ONE,
         );
         let composite = (self.direct + self.holdout_background * ratio + self.lamps) * k;
-        (composite, self.alpha * k, ratio)
+        (
+            (composite).max(Vec3A::ZERO),
+            (self.alpha * k).clamp(0.0, 1.0),
+            ratio,
+        )
     }
 }
 

@@ -32,6 +32,7 @@ use glam::Vec3A;
 
 use crate::bsdf::Material;
 use crate::camera::Camera;
+use crate::filter::Filter;
 use crate::geometry::terminator::offset_ray_origin;
 use crate::geometry::{Hit, Ray};
 use crate::lights::local::LocalLights;
@@ -113,6 +114,8 @@ pub struct RenderSettings {
     /// bounces (Mitsuba 3's `rr_depth`, which counts segments, is this + 1); above
     /// `max_depth` it never starts.
     pub rr_depth: u32,
+    /// The pixel reconstruction filter ([`crate::filter`]).
+    pub filter: Filter,
 }
 
 impl Default for RenderSettings {
@@ -128,6 +131,7 @@ impl Default for RenderSettings {
             environment_estimator: EnvironmentEstimator::default(),
             terminator_fix: true,
             rr_depth: 4,
+            filter: Filter::default(),
         }
     }
 }

@@ -15,8 +15,8 @@
 //! - [`bvh`]: a binned-SAH bounding volume hierarchy collapsed to 4-wide nodes.
 //! - [`mesh_io`]: bounded OBJ and PLY readers.
 //! - [`integrator`]: the per-ray core (path tracing, lights, MIS), free of threads and
-//!   CPU-only types; [`film`]: pixel accumulation and layers; [`cpu`]: the multi-core
-//!   driver ([`integrator::render`]).
+//!   CPU-only types; [`film`]: pixel accumulation and layers; [`filter`]: pixel
+//!   reconstruction filters; [`cpu`]: the multi-core driver ([`integrator::render`]).
 //! - [`SceneGeometry`]: all shapes of a scene behind one `intersect` / `occluded` pair.
 //!   Triangles of every mesh are flattened into one BVH (with shape ids); spheres, which
 //!   are few, go into a second BVH so the triangle loop stays branch-free. Triangles are
@@ -30,6 +30,7 @@ pub mod camera;
 pub mod cpu;
 pub mod denoise;
 pub mod film;
+pub mod filter;
 pub mod geometry;
 pub mod integrator;
 pub mod lights;

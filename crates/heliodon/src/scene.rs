@@ -10,7 +10,7 @@ use heliodon_render::integrator::{
     render, render_adaptive, AdaptiveSampling, EnvironmentEstimator, HoldoutMode, RenderScene,
     RenderSettings,
 };
-use heliodon_render::scene::build::{build_lights, build_static};
+use heliodon_render::scene::build::{build_lights, build_static, film_filter};
 use heliodon_render::scene::description::{parse, ExposureMode, SceneDescription, MAX_SCENE_BYTES};
 
 use crate::display::ToneMap;
@@ -279,6 +279,7 @@ impl Scene {
             environment_estimator,
             terminator_fix: options.terminator_fix,
             rr_depth: RenderSettings::default().rr_depth,
+            filter: film_filter(f).map_err(input)?,
         };
         if options.preview {
             s.width = (s.width / 2).max(1);

@@ -18,14 +18,15 @@ use heliodon_sky::sun::{default_delta_t_s, position, Algorithm, Observer};
 use heliodon_sky::{SkyModelKind, SkyParams};
 
 use super::description::{
-    EmissionDescription, LightDescription, MaterialDescription, ScaleDescription, SceneDescription,
-    ShapeDescription, ShapeKind, SkyDescription,
+    EmissionDescription, FilmDescription, LightDescription, MaterialDescription, ScaleDescription,
+    SceneDescription, ShapeDescription, ShapeKind, SkyDescription,
 };
 use crate::bsdf::conductor::RoughConductor;
 use crate::bsdf::dielectric::SmoothDielectric;
 use crate::bsdf::diffuse::Diffuse;
 use crate::bsdf::Material;
 use crate::camera::Camera;
+use crate::filter::Filter;
 use crate::geometry::{Plane, Sphere, Transform};
 use crate::lights::area::AreaLight;
 use crate::lights::local::{LocalLight, LocalLights};
@@ -302,9 +303,26 @@ fn mesh_limits() -> MeshLimits {
     }
 }
 
+/// The reconstruction filter `[film] filter` names (the box when absent).
+pub fn film_filter(film: &FilmDescription) -> Result<Filter, BuildError> {
+    match &film.filter {
+        None => Ok(Filter::default()),
+        Some(name) => Filter::from_name(name).ok_or_else(|| {
+            invalid(
+                "film.filter",
+                format!(
+                    "unknown filter {name:?} (known: {})",
+                    Filter::NAMES.join(", ")
+                ),
+            )
+        }),
+    }
+}
+
 /// Builds shapes, materials and camera. `base` is the scene file's directory.
 pub fn build_static(desc: &SceneDescription, base: &Path) -> Result<StaticScene, BuildError> {
     let f = &desc.film;
+    film_filter(f)?;
     if f.width == 0 || f.height == 0 || f.width > 16384 || f.height > 16384 {
         return Err(invalid(
             "film.width/height",
@@ -806,6 +824,26 @@ mod tests {
             "#
         ))
         .unwrap()
+    }
+
+    /// `[film] filter` takes the filters' names and refuses others naming the key and the
+    /// known names.
+    #[test]
+    fn the_film_filter_key_names_a_filter() {
+        let mut desc = scene("");
+        assert_eq!(film_filter(&desc.film).unwrap(), Filter::default());
+        desc.film.filter = Some("mitchell".into());
+        assert!(matches!(
+            film_filter(&desc.film).unwrap(),
+            Filter::Mitchell { .. }
+        ));
+        desc.film.filter = Some("sinc".into());
+        let e = film_filter(&desc.film).unwrap_err().to_string();
+        assert!(
+            e.contains("film.filter") && e.contains("blackman-harris"),
+            "{e}"
+        );
+        assert!(build_static(&desc, Path::new(".")).is_err());
     }
 
     /// Camera and BSDF rays see the sky model's radiance down to the horizon, where the

@@ -207,6 +207,10 @@ pub struct FilmDescription {
     /// ([`crate::integrator::AdaptiveSampling`]); checked by the application layer.
     #[serde(default)]
     pub adaptive_error: Option<f64>,
+    /// Pixel reconstruction filter, one of [`crate::filter::Filter::NAMES`] (`box` when
+    /// absent).
+    #[serde(default)]
+    pub filter: Option<String>,
 }
 
 fn default_spp() -> u32 {

@@ -548,11 +548,13 @@ fn a_point_light_lights_the_plane_below_by_the_inverse_square_law() {
 /// (Howell, *A Catalog of Radiation Heat Transfer Configuration Factors*, "differential
 /// planar element to a parallel rectangle"): `F = (1/2π) Σ [X/√(1+X²) atan(Y/√(1+X²)) +
 /// Y/√(1+Y²) atan(X/√(1+Y²))]`, X = Y = a/(2h); the plane shows ρ L F. With and without
-/// MIS (BSDF rays that hit the emitter count only with MIS).
+/// MIS (BSDF rays that hit the emitter count only with MIS); with a second lamp, through
+/// the power and the nearby light samplers alike.
 #[test]
 fn an_emissive_square_lights_the_plane_by_its_configuration_factor() {
     use heliodon_render::lights::area::AreaLight;
-    use heliodon_render::lights::local::LocalLight;
+    use heliodon_render::lights::local::{LightSampler, LocalLight};
+    use heliodon_render::lights::point::PointLight;
     let emitter = Plane {
         size: [1.0, 1.0],
         transform: Transform {
@@ -571,28 +573,47 @@ fn an_emissive_square_lights_the_plane_by_its_configuration_factor() {
     let s = x / (1.0 + x * x).sqrt();
     let f = 4.0 * (2.0 * s * s.atan()) / (2.0 * std::f64::consts::PI);
     let want = 0.5 * 2.0 * f;
+    // A lamp off to the side adds ρ I cos θ / (π d²) (the inverse-square test above), for
+    // the light samplers to choose between two lights.
+    let lamp = PointLight {
+        position: Vec3A::new(3.0, 2.0, 0.0),
+        intensity: Vec3A::splat(2.0),
+    };
+    let d2 = 3.0f64 * 3.0 + 2.0 * 2.0;
+    let want_both = want + 0.5 * 2.0 * (2.0 / d2.sqrt()) / (std::f64::consts::PI * d2);
     for mis in [true, false] {
-        let scene = local_scene(
-            vec![ground(100.0), Shape::Mesh(emitter.clone())],
-            vec![diffuse(0.5), diffuse(0.0)],
-            LocalLights::new(vec![LocalLight::Area {
+        for (sampler, with_lamp) in [
+            (LightSampler::Power, false),
+            (LightSampler::Power, true),
+            (LightSampler::Nearby, true),
+        ] {
+            let mut lights = vec![LocalLight::Area {
                 light: light.clone(),
                 shape: 1,
-            }]),
-        );
-        let out = render(
-            &scene,
-            &RenderSettings {
-                mis,
-                ..settings(256)
-            },
-            &|_| {},
-        );
-        let m = mean(&out);
-        assert!(
-            (m[1] / want - 1.0).abs() < 0.01,
-            "MIS {mis}: {m:?} vs {want}"
-        );
+            }];
+            if with_lamp {
+                lights.push(LocalLight::Point(lamp));
+            }
+            let scene = local_scene(
+                vec![ground(100.0), Shape::Mesh(emitter.clone())],
+                vec![diffuse(0.5), diffuse(0.0)],
+                LocalLights::new(lights).with_sampler(sampler),
+            );
+            let out = render(
+                &scene,
+                &RenderSettings {
+                    mis,
+                    ..settings(256)
+                },
+                &|_| {},
+            );
+            let m = mean(&out);
+            let want = if with_lamp { want_both } else { want };
+            assert!(
+                (m[1] / want - 1.0).abs() < 0.01,
+                "MIS {mis}, {sampler:?}, lamp {with_lamp}: {m:?} vs {want}"
+            );
+        }
     }
 }
 

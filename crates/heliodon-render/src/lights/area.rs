@@ -44,6 +44,18 @@ impl AreaLight {
         })
     }
 
+    /// Centre and half-diagonal of the mesh's bounding box, m.
+    pub fn bounding_sphere(&self) -> (Vec3A, f32) {
+        let (mut lo, mut hi) = (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY));
+        for t in &self.triangles {
+            for v in t {
+                lo = lo.min(*v);
+                hi = hi.max(*v);
+            }
+        }
+        (0.5 * (lo + hi), 0.5 * (hi - lo).length())
+    }
+
     /// Total area, m².
     pub fn area(&self) -> f32 {
         self.cumulative_area.last().copied().unwrap_or(0.0)

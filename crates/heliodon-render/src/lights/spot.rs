@@ -64,6 +64,17 @@ impl SpotLight {
         t * t * (3.0 - 2.0 * t)
     }
 
+    /// Position, m.
+    pub fn position(&self) -> Vec3A {
+        self.position
+    }
+
+    /// Whether the spot sheds any light on `p` (inside its cone).
+    pub fn illuminates(&self, p: Vec3A) -> bool {
+        let w = (p - self.position).normalize_or_zero();
+        w != Vec3A::ZERO && self.falloff(w) > 0.0
+    }
+
     /// Incident radiance at `p` (a delta in direction, as [`super::point::PointLight`]);
     /// `None` outside the cone or at the light.
     pub fn sample_li(&self, p: Vec3A) -> Option<LightSample> {

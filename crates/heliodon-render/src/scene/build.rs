@@ -29,7 +29,7 @@ use crate::camera::Camera;
 use crate::filter::Filter;
 use crate::geometry::{Plane, Sphere, Transform};
 use crate::lights::area::AreaLight;
-use crate::lights::local::{LocalLight, LocalLights};
+use crate::lights::local::{LightSampler, LocalLight, LocalLights};
 use crate::lights::point::{rgb_from_candela, PointLight};
 use crate::lights::spot::SpotLight;
 use crate::lights::sun::solar_limb_darkening;
@@ -374,7 +374,7 @@ pub fn build_static(desc: &SceneDescription, base: &Path) -> Result<StaticScene,
         materials,
         holdout,
         camera,
-        lights: LocalLights::new(local),
+        lights: LocalLights::new(local).with_sampler(LightSampler::Nearby),
     })
 }
 

@@ -2,9 +2,12 @@
 
 Subcommands:
   prepare  WORK                  clamped env.exr and bunny.obj with vertex normals in WORK
-  scene    WORK W H SPP          WORK/scene.toml: ../scene.toml with the [film] replaced
+  scene    WORK W H SPP [--source FILE]
+                                 WORK/scene.toml: FILE (../scene.toml) with the [film] replaced
   report   WORK --heliodon-times FILE [--spp N] [--ref-spp N] [--repeats N] [--scalar]
-                                 Mitsuba renders, the cached reference, errors, the table
+           [--samplers a,b,..] [--label NAME]
+                                 Mitsuba renders with each sampler, the cached reference,
+                                 errors, efficiencies, the table (and WORK/summary_NAME.json)
   rays                           Mitsuba ray-cast rates on the bunny (as heliodon's benches/rays.rs)
 
 The heliodon scene file is the one description of the scene; `mitsuba_scene` translates it.
@@ -15,6 +18,10 @@ Conventions checked against Mitsuba 3.9 (see README.md, "Matching the scenes"):
   * path max_depth: Mitsuba counts segments (2 = direct only), heliodon bounces (1 = direct).
   * heliodon's opaque materials are two-sided: Mitsuba's diffuse is wrapped in twosided.
   * heliodon's film is a box filter: Mitsuba's hdrfilm gets rfilter = box.
+  * a [sky] model with a [sun] of given irradiance (scene-sunsky.toml): Mitsuba's envmap is
+    WORK/sky.exr (the sky as heliodon bakes it, `heliodon sky render --no-sun`), the sun a
+    `directional` emitter of that irradiance towards heliodon's sun direction
+    (x, y, z) = (sin z sin a, cos z, -sin z cos a), zenith z, azimuth a clockwise from North.
 """
 
 import argparse
@@ -95,8 +102,8 @@ def prepare(work):
     print(f"bunny.obj: {len(v)} vertices, {len(t)} triangles, y in [{v[:,1].min():.4g}, {v[:,1].max():.4g}]")
 
 
-def write_scene(work, width, height, spp):
-    with open(os.path.join(HERE, "scene.toml")) as f:
+def write_scene(work, width, height, spp, source=None):
+    with open(source or os.path.join(HERE, "scene.toml")) as f:
         text = f.read()
     for key, value in (("width", width), ("height", height), ("spp", spp)):
         text, n = re.subn(rf"(?m)^{key} = \d+$", f"{key} = {value}", text)
@@ -125,14 +132,22 @@ def transform(mi, shape):
     )
 
 
-def mitsuba_scene(mi, desc, base, spp):
+def mitsuba_scene(mi, desc, base, spp, sampler="independent"):
     T = mi.ScalarTransform4f
     cam, film = desc["camera"], desc["film"]
-    if desc.get("sun", {}).get("enabled", True):
-        sys.exit("scene.toml: [sun] must have enabled = false (the sun stays in the map)")
-    env = desc.get("environment")
-    if env is None or env.get("projection", "latlong") != "latlong":
-        sys.exit("scene.toml: needs a latlong [environment]")
+    sky = desc.get("sky", {}).get("model", "none")
+    sun = desc.get("sun", {})
+    if sky != "none":
+        # The analytic sky as heliodon bakes it, and the sun as a directional light.
+        if "irradiance" not in sun or "zenith_deg" not in sun:
+            sys.exit("scene.toml: a [sky] model needs [sun] zenith_deg, azimuth_deg, irradiance")
+        env = {"file": "sky.exr", "rotation_deg": 0.0, "scale": 1.0}
+    else:
+        if sun.get("enabled", True):
+            sys.exit("scene.toml: [sun] must have enabled = false (the sun stays in the map)")
+        env = desc.get("environment")
+        if env is None or env.get("projection", "latlong") != "latlong":
+            sys.exit("scene.toml: needs a latlong [environment]")
     scene = {
         "type": "scene",
         "integrator": {
@@ -155,7 +170,7 @@ def mitsuba_scene(mi, desc, base, spp):
                 "pixel_format": "rgb",
                 "component_format": "float32",
             },
-            "sampler": {"type": "independent", "sample_count": int(spp)},
+            "sampler": {"type": sampler, "sample_count": int(spp)},
         },
         "environment": {
             "type": "envmap",
@@ -164,6 +179,14 @@ def mitsuba_scene(mi, desc, base, spp):
             "to_world": T().rotate([0, 1, 0], 180.0 - float(env.get("rotation_deg", 0.0))),
         },
     }
+    if sky != "none":
+        z, a = math.radians(float(sun["zenith_deg"])), math.radians(float(sun["azimuth_deg"]))
+        towards = [math.sin(z) * math.sin(a), math.cos(z), -math.sin(z) * math.cos(a)]
+        scene["sun"] = {
+            "type": "directional",
+            "direction": [-c for c in towards],
+            "irradiance": {"type": "rgb", "value": [float(c) for c in sun["irradiance"]]},
+        }
     for i, s in enumerate(desc.get("shape", [])):
         mat = s.get("material", {"type": "diffuse", "reflectance": [0.5] * 3})
         if mat["type"] != "diffuse" or s.get("holdout", False):
@@ -208,12 +231,12 @@ def load_desc(work):
         return tomllib.load(f)
 
 
-def render_mitsuba(variant, work, spp, seed=0, chunk=None):
+def render_mitsuba(variant, work, spp, seed=0, chunk=None, sampler="independent"):
     """Returns (image HxWx3 float64, seconds of each pass); chunk splits spp into passes."""
     mi = mi_variant(variant)
     desc = load_desc(work)
     chunk = chunk or spp
-    scene = mitsuba_scene(mi, desc, work, chunk)
+    scene = mitsuba_scene(mi, desc, work, chunk, sampler)
     acc, times, done, k = None, [], 0, 0
     while done < spp:
         n = min(chunk, spp - done)
@@ -239,7 +262,8 @@ def write_exr(path, img):
 def reference(work, ref_spp):
     desc = load_desc(work)
     key = json.dumps(desc, sort_keys=True) + f"|{ref_spp}"
-    with open(os.path.join(work, "env.exr"), "rb") as f:
+    env_file = "sky.exr" if desc.get("sky", {}).get("model", "none") != "none" else "env.exr"
+    with open(os.path.join(work, env_file), "rb") as f:
         env_hash = hashlib.sha256(f.read()).hexdigest()
     h = hashlib.sha256((key + env_hash).encode()).hexdigest()[:12]
     path = os.path.join(work, f"reference_{ref_spp}spp_{h}.exr")
@@ -269,52 +293,69 @@ def report(args):
         hel = json.load(f)
     hel_img = read_exr(os.path.join(work, desc["film"]["output"]))
     rows = []
-    hel_best = min(hel["seconds"])
+    # Seconds: the median of the timed runs (after a warm-up), as the project's benchmarks
+    # report on a shared machine.
+    hel_time = float(np.median(hel["seconds"]))
     hel_spp = args.heliodon_spp or spp
     variant = "release, 2 threads" if hel_spp == spp else f"release, {hel_spp} spp"
-    rows.append(("heliodon", variant, hel_best, hel.get("first", hel["seconds"][0]), hel_img))
+    rows.append(("heliodon", variant, hel_spp, hel_time, hel.get("first", hel["seconds"][0]), hel_img))
+    load_start = os.getloadavg()[0]
 
     # llvm_ad_rgb: the first render traces and JIT-compiles the kernels (or loads them from
-    # Dr.Jit's kernel cache); the following ones reuse them.
-    mi_times, mi_img = [], None
-    for r in range(args.repeats + 1):
-        img, t = render_mitsuba("llvm_ad_rgb", work, spp, seed=r)
-        mi_times.append(t[0])
-        if r == 1 or args.repeats == 0:
-            mi_img = img
-    mi_best = min(mi_times[1:]) if args.repeats else mi_times[0]
-    rows.append(("mitsuba 3", "llvm_ad_rgb", mi_best, mi_times[0], mi_img))
-    write_exr(os.path.join(work, "mitsuba_llvm.exr"), mi_img)
+    # Dr.Jit's kernel cache); the following ones reuse them. Each sampler in turn.
+    mi = mi_variant("llvm_ad_rgb")
+    for sampler in args.samplers.split(","):
+        # The sample count each sampler really takes (multijitter rounds to a square,
+        # orthogonal to a prime squared, ldsampler to a power of two).
+        taken = mi.load_dict({"type": sampler, "sample_count": int(spp)}).sample_count()
+        mi_times, mi_img = [], None
+        for r in range(args.repeats + 1):
+            img, t = render_mitsuba("llvm_ad_rgb", work, spp, seed=r, sampler=sampler)
+            mi_times.append(t[0])
+            if r == 1 or args.repeats == 0:
+                mi_img = img
+        timed = mi_times[1:] if args.repeats else mi_times
+        rows.append(("mitsuba 3", f"llvm {sampler}", taken, float(np.median(timed)), mi_times[0], mi_img))
+        if sampler == "independent":
+            write_exr(os.path.join(work, "mitsuba_llvm.exr"), mi_img)
     if args.scalar:
         img, t = render_mitsuba("scalar_rgb", work, spp, seed=7)
-        rows.append(("mitsuba 3", "scalar_rgb", t[0], t[0], img))
+        rows.append(("mitsuba 3", "scalar independent", spp, t[0], t[0], img))
         write_exr(os.path.join(work, "mitsuba_scalar.exr"), img)
+    load_end = os.getloadavg()[0]
 
     print()
     print(
-        f"{w}x{h}, {spp} spp, {desc['film']['max_depth']} bounces (Mitsuba max_depth "
+        f"{args.label}: {w}x{h}, {spp} spp, {desc['film']['max_depth']} bounces (Mitsuba max_depth "
         f"{desc['film']['max_depth'] + 1}), {THREADS} threads; reference: Mitsuba llvm_ad_rgb "
-        f"{args.ref_spp} spp; seconds: best of {max(args.repeats, 1)} after a warm-up "
-        f"(first run in brackets)"
+        f"{args.ref_spp} spp; seconds: median of {max(args.repeats, 1)} after a warm-up "
+        f"(first run in brackets); load average {load_start:.1f} -> {load_end:.1f}"
     )
-    print(f"{'renderer':<10} | {'variant':<19} | {'seconds':>16} | {'RMSE':>8} | {'rel RMSE':>8} | "
-          f"{'mean - ref':>10} | {'time / heliodon':>15}")
-    print("-" * 104)
-    for name, variant, best, first, img in rows:
+    print(f"{'renderer':<10} | {'variant':<22} | {'spp':>4} | {'seconds':>16} | {'RMSE':>8} | "
+          f"{'rel RMSE':>8} | {'mean - ref':>10} | {'1/(relRMSE^2 s)':>15} | {'heliodon / this':>15}")
+    print("-" * 132)
+    summary = {"label": args.label, "width": w, "height": h, "spp": spp, "ref_spp": args.ref_spp,
+               "load": [load_start, load_end], "rows": []}
+    _, rel_h, _ = errors(rows[0][5], ref)
+    eff_h = 1.0 / (rel_h ** 2 * hel_time)
+    for name, variant, taken, secs, first, img in rows:
         rmse, rel, mean = errors(img, ref)
-        print(f"{name:<10} | {variant:<19} | {best:7.3f} ({first:6.3f}) | {rmse:8.4f} | {rel:8.4f} | "
-              f"{100 * mean:+9.2f}% | {best / hel_best:15.2f}")
-    _, _, _, _, img_h = rows[0]
-    _, _, _, _, img_m = rows[1]
+        eff = 1.0 / (rel ** 2 * secs)
+        print(f"{name:<10} | {variant:<22} | {taken:4d} | {secs:7.3f} ({first:6.3f}) | {rmse:8.4f} | "
+              f"{rel:8.4f} | {100 * mean:+9.2f}% | {eff:15.1f} | {eff_h / eff:15.2f}")
+        summary["rows"].append({"renderer": name, "variant": variant, "spp": int(taken),
+                                "seconds": secs, "first": first, "rmse": rmse, "rel_rmse": rel,
+                                "mean_vs_ref": mean, "efficiency": eff,
+                                "heliodon_over_this": eff_h / eff})
+    with open(os.path.join(work, f"summary_{args.label}.json"), "w") as f:
+        json.dump(summary, f, indent=1)
+    img_h, img_m = rows[0][5], rows[1][5]
     mean_diff = img_h.mean() / img_m.mean() - 1.0
-    _, rel_h, _ = errors(img_h, ref)
-    _, rel_m, _ = errors(img_m, ref)
+    best = max(rows[1:], key=lambda r: 1.0 / (errors(r[5], ref)[1] ** 2 * r[3]))
     print()
-    print(f"heliodon / mitsuba llvm_ad_rgb: time ratio {hel_best / mi_best:.2f}, "
-          f"RMSE ratio {rel_h / rel_m:.2f}, mean difference {100 * mean_diff:+.2f}%")
-    # Same error per unit time: RMSE² × time is the inverse efficiency of a Monte Carlo estimator.
-    print(f"efficiency (1 / (RMSE^2 x seconds)) heliodon / mitsuba: "
-          f"{(rel_m ** 2 * mi_best) / (rel_h ** 2 * hel_best):.2f}")
+    print(f"efficiency heliodon / mitsuba's best sampler ({best[1]}): "
+          f"{eff_h * errors(best[5], ref)[1] ** 2 * best[3]:.2f}; mean difference heliodon vs "
+          f"independent {100 * mean_diff:+.2f}%")
     # Where the images differ: the bunny (centre crop) and the ground (bottom rows).
     for label, sl in (("centre 1/3 (bunny)", np.s_[h // 3: 2 * h // 3, w // 3: 2 * w // 3]),
                       ("bottom 1/4 (ground)", np.s_[3 * h // 4:, :]),
@@ -401,6 +442,7 @@ def main():
     a.add_argument("width", type=int)
     a.add_argument("height", type=int)
     a.add_argument("spp", type=int)
+    a.add_argument("--source", default=None, help="heliodon scene file (../scene.toml)")
     a = sub.add_parser("report")
     a.add_argument("work")
     a.add_argument("--heliodon-times", required=True)
@@ -409,12 +451,15 @@ def main():
     a.add_argument("--heliodon-spp", type=int, default=None,
                    help="samples per pixel of heliodon's image, if not the film's")
     a.add_argument("--scalar", action="store_true")
+    a.add_argument("--samplers", default="independent,multijitter,orthogonal,ldsampler",
+                   help="Mitsuba samplers to time, comma-separated")
+    a.add_argument("--label", default="hdri", help="the scene's name in the table and summary")
     sub.add_parser("rays")
     args = p.parse_args()
     if args.cmd == "prepare":
         prepare(args.work)
     elif args.cmd == "scene":
-        write_scene(args.work, args.width, args.height, args.spp)
+        write_scene(args.work, args.width, args.height, args.spp, args.source)
     elif args.cmd == "report":
         sys.exit(report(args))
     elif args.cmd == "rays":

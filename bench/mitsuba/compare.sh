@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
-# heliodon vs Mitsuba 3 on the bunny under an environment map (see README.md).
+# heliodon vs Mitsuba 3 on the bunny under an environment map and under sun and sky (see
+# README.md), against Mitsuba's independent, multijitter, orthogonal and ldsampler samplers.
 #
-#   bench/mitsuba/compare.sh [--quick] [--no-rays] [--heliodon-spp N]
+#   bench/mitsuba/compare.sh [--quick] [--no-rays] [--heliodon-spp N] [--scene hdri|sunsky|all]
 #
 # --quick: 256×256, 16 spp, reference 256 spp, one timed run each (a minute or so);
 # default: 512×512, 64 spp, reference 2048 spp, best of two timed runs after a warm-up.
 # --no-rays: skip the ray-cast benchmarks (cargo bench and Mitsuba's ray_intersect).
 # --heliodon-spp N: heliodon renders N samples per pixel (Mitsuba keeps the film's), for a
 #   comparison at equal error rather than equal samples.
+# --scene: which scene (default all: scene.toml as "hdri", then scene-sunsky.toml).
+# --repeats N: timed runs after the warm-up (default 1 quick, 3 full); seconds are medians.
 # HELIODON_BIN=path: time that heliodon binary instead of building target/release/heliodon.
 # Work files (prepared inputs, images, the cached reference) go to bench/mitsuba/work/.
 set -euo pipefail
@@ -18,19 +21,23 @@ work="$here/work"
 quick=0
 rays=1
 hspp=""
+scenes="hdri sunsky"
+repeats=""
 while [ $# -gt 0 ]; do
     case "$1" in
         --quick) quick=1 ;;
         --no-rays) rays=0 ;;
         --heliodon-spp) shift; hspp="${1:?--heliodon-spp needs a number}" ;;
-        *) echo "usage: $0 [--quick] [--no-rays] [--heliodon-spp N]" >&2; exit 2 ;;
+        --scene) shift; case "${1:-}" in hdri|sunsky) scenes="$1" ;; all) ;; *) echo "--scene: hdri, sunsky or all" >&2; exit 2 ;; esac ;;
+        --repeats) shift; repeats="${1:?--repeats needs a number}" ;;
+        *) echo "usage: $0 [--quick] [--no-rays] [--heliodon-spp N] [--scene hdri|sunsky|all] [--repeats N]" >&2; exit 2 ;;
     esac
     shift
 done
 if [ "$quick" = 1 ]; then
-    width=256 height=256 spp=16 ref_spp=256 repeats=1
+    width=256 height=256 spp=16 ref_spp=256 repeats="${repeats:-1}"
 else
-    width=512 height=512 spp=64 ref_spp=2048 repeats=2
+    width=512 height=512 spp=64 ref_spp=2048 repeats="${repeats:-3}"
 fi
 hspp="${hspp:-$spp}"
 threads=2
@@ -49,33 +56,45 @@ else
     heliodon="$repo/target/release/heliodon"
 fi
 
-# 4. The same inputs for both: clamped env.exr, bunny.obj with normals, the scene file.
+# 4. The same inputs for both: clamped env.exr, bunny.obj with normals.
 mkdir -p "$work"
 "$py" "$here/bench.py" prepare "$work"
-"$py" "$here/bench.py" scene "$work" "$width" "$height" "$spp"
-
-# 5. heliodon: a warm-up run, then $repeats timed runs (render time from --json; the scene
-#    build — mesh, BVH, environment sampler — is excluded, as Mitsuba's scene load is).
-echo "== heliodon render, ${width}x${height}, ${hspp} spp, ${threads} threads"
-times="$work/heliodon_times.json"
-secs=()
-for i in $(seq 0 "$repeats"); do
-    s="$("$heliodon" render "$work/scene.toml" --spp "$hspp" --threads "$threads" --overwrite --json |
-        "$py" -c 'import json,sys; print(json.load(sys.stdin)["frames_rendered"][0]["seconds"])')"
-    echo "   run $i: $s s"
-    secs+=("$s")
-done
-first="${secs[0]}"
-rest=("${secs[@]:1}")
-[ "${#rest[@]}" = 0 ] && rest=("$first")
-"$py" -c "import json,sys; json.dump({'first': float(sys.argv[1]), 'seconds': [float(x) for x in sys.argv[2:]]}, open('$times','w'))" "$first" "${rest[@]}"
-
-# 6. Mitsuba renders, reference, errors, the table.
-echo "== mitsuba 3"
 status=0
-"$py" "$here/bench.py" report "$work" --heliodon-times "$times" --ref-spp "$ref_spp" \
-    --heliodon-spp "$hspp" \
-    --repeats "$repeats" $([ "$quick" = 1 ] || echo --scalar) || status=$?
+for scene in $scenes; do
+    case "$scene" in
+        hdri) source_toml="$here/scene.toml" ;;
+        sunsky) source_toml="$here/scene-sunsky.toml" ;;
+    esac
+    "$py" "$here/bench.py" scene "$work" "$width" "$height" "$spp" --source "$source_toml"
+    if [ "$scene" = sunsky ]; then
+        # Mitsuba's sky: the one heliodon bakes, without the sun (a directional light there).
+        read -r zenith azimuth turbidity < <("$py" -c 'import tomllib,sys; d=tomllib.load(open(sys.argv[1],"rb")); print(d["sun"]["zenith_deg"], d["sun"]["azimuth_deg"], d["sky"]["turbidity"])' "$work/scene.toml")
+        "$heliodon" sky render --model preetham --turbidity "$turbidity" --sun-zenith "$zenith" \
+            --sun-azimuth "$azimuth" --no-sun --projection latlong --width 2048 -o "$work/sky.exr" >/dev/null
+    fi
+
+    # 5. heliodon: a warm-up run, then $repeats timed runs (render time from --json; the
+    #    scene build — mesh, BVH, environment sampler — is excluded, as Mitsuba's scene load is).
+    echo "== $scene: heliodon render, ${width}x${height}, ${hspp} spp, ${threads} threads"
+    times="$work/heliodon_times.json"
+    secs=()
+    for i in $(seq 0 "$repeats"); do
+        s="$("$heliodon" render "$work/scene.toml" --spp "$hspp" --threads "$threads" --overwrite --json |
+            "$py" -c 'import json,sys; print(json.load(sys.stdin)["frames_rendered"][0]["seconds"])')"
+        echo "   run $i: $s s"
+        secs+=("$s")
+    done
+    first="${secs[0]}"
+    rest=("${secs[@]:1}")
+    [ "${#rest[@]}" = 0 ] && rest=("$first")
+    "$py" -c "import json,sys; json.dump({'first': float(sys.argv[1]), 'seconds': [float(x) for x in sys.argv[2:]]}, open('$times','w'))" "$first" "${rest[@]}"
+
+    # 6. Mitsuba renders with each sampler, reference, errors, the table.
+    echo "== $scene: mitsuba 3"
+    "$py" "$here/bench.py" report "$work" --heliodon-times "$times" --ref-spp "$ref_spp" \
+        --heliodon-spp "$hspp" --label "$scene" \
+        --repeats "$repeats" $([ "$quick" = 1 ] || echo --scalar) || status=$?
+done
 
 # 7. Ray casts on the bunny: heliodon's benches/rays.rs and Mitsuba's ray_intersect.
 if [ "$rays" = 1 ]; then

@@ -5,8 +5,10 @@
 //!
 //! Radiance is W·m⁻²·sr⁻¹ in linear Rec.709 along every ray. Each (pixel, sample) draws from
 //! its own random stream ([`crate::rng::Rng::for_pixel_sample`]: scrambled Sobol' points,
-//! stratified over the pixel's samples, for the first dimensions, then PCG), so an image
-//! depends on the seed and nothing else: not on the number of threads, not on scheduling.
+//! stratified over the pixel's samples, in named dimensions, one per use and bounce,
+//! [`crate::rng::Dimension`]; deep bounces PCG), drawn through a `PathSampler`, so an
+//! image depends on the seed and nothing else: not on the number of threads, not on
+//! scheduling, and a use's numbers not on what was drawn before it.
 //!
 //! # Holdouts
 //! A camera ray that hits a holdout surface shows the photographed background `B` behind it,
@@ -477,7 +479,7 @@ impl RenderScene {
             }
             // Light samples first (their table and texel reads go out), the BSDF sample,
             // which does not depend on them, in between, then the light samples' shadow
-            // rays, which do: the random numbers of the lights, then of the BSDF.
+            // rays, which do (each draw from its own named dimension).
             let s = self.shade(&hit, ray.dir, settings);
             let upper = self.faces_up(&s, settings);
             sampler.bounce = depth;

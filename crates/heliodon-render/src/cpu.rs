@@ -4,9 +4,10 @@
 use rayon::prelude::*;
 
 use crate::film::{assemble, PixelSums, RenderOutput};
+use crate::filter::FilterSampler;
 use crate::geometry::Ray;
-use crate::integrator::{RenderScene, RenderSettings};
-use crate::rng::Rng;
+use crate::integrator::{PathSampler, RenderScene, RenderSettings};
+use crate::rng::{Dimension, Rng};
 
 /// Adaptive sampling: every pixel takes `batch` samples at a time, up to the settings'
 /// `spp`, and stops once its mean is known well enough: the standard error of its mean
@@ -65,6 +66,7 @@ fn render_pixels(
     let spp = settings.spp.max(1);
     let batch = adaptive.map_or(spp, |a| a.batch.max(1));
     let done = std::sync::atomic::AtomicU32::new(0);
+    let filter = FilterSampler::new(settings.filter);
     let rows: Vec<_> = (0..h)
         .into_par_iter()
         .map(|y| {
@@ -74,34 +76,32 @@ fn render_pixels(
             for x in 0..w {
                 let pixel = u64::from(y) * u64::from(w) + u64::from(x);
                 let mut sums = PixelSums::default();
-                let (mut n, mut sum, mut sum_sq) = (0u32, 0.0f64, 0.0f64);
+                let mut n = 0u32;
                 while n < spp {
                     let end = (n + batch).min(spp);
                     for sample in n..end {
                         let mut rng =
                             Rng::for_pixel_sample(settings.seed, pixel, u64::from(sample));
-                        let [jx, jy] = rng.next_2d();
-                        let dir = scene
-                            .camera
-                            .direction((x as f32 + jx) / w as f32, (y as f32 + jy) / h as f32);
+                        let ([dx, dy], weight) = filter.sample(rng.get_2d(Dimension::FILTER));
+                        let dir = scene.camera.direction(
+                            (x as f32 + 0.5 + dx) / w as f32,
+                            (y as f32 + 0.5 + dy) / h as f32,
+                        );
                         let ray = Ray::infinite(scene.camera.origin(), dir);
-                        let (seen, first) = scene.camera_sample(ray, &mut rng, settings);
-                        let y = f64::from(seen.luminance());
-                        if sums.add(seen, first) {
-                            sum += y;
-                            sum_sq += y * y;
-                        } else {
+                        let mut sampler = PathSampler::new(rng);
+                        let (seen, first) = scene.camera_sample(ray, &mut sampler, settings);
+                        if !sums.add(seen, first, weight) {
                             discarded += 1;
                         }
                     }
                     n = end;
                     if let Some(a) = adaptive {
-                        if n >= 2 * batch && converged(n, sum, sum_sq, a) {
+                        if n >= 2 * batch && converged(&sums, a) {
                             break;
                         }
                     }
                 }
-                row.push(sums.resolve(n));
+                row.push(sums.resolve());
                 counts.push(n);
             }
             progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
@@ -112,12 +112,11 @@ fn render_pixels(
     (assemble(w, h, rows), counts.concat())
 }
 
-/// Whether `n` samples of luminance sum `sum` and square sum `sum_sq` know their mean to
-/// the target ([`AdaptiveSampling`]).
-fn converged(n: u32, sum: f64, sum_sq: f64, a: &AdaptiveSampling) -> bool {
-    let n = f64::from(n);
-    let mean = sum / n;
-    let variance = ((sum_sq - n * mean * mean) / (n - 1.0)).max(0.0);
-    let standard_error = (variance / n).sqrt();
-    standard_error <= f64::from(a.relative_error) * mean.abs().max(f64::from(a.floor))
+/// Whether a pixel's samples know its mean luminance to the target ([`AdaptiveSampling`];
+/// the error of holdout pixels is that of their composite, [`PixelSums::luminance_error`]).
+fn converged(sums: &PixelSums, a: &AdaptiveSampling) -> bool {
+    sums.luminance_error()
+        .is_some_and(|(mean, standard_error)| {
+            standard_error <= f64::from(a.relative_error) * mean.abs().max(f64::from(a.floor))
+        })
 }

@@ -1,7 +1,9 @@
-//! The film: per-pixel accumulation of camera samples into the image's layers, with a box
-//! reconstruction filter (each sample counts for the pixel it was taken in, equally):
-//! the composite and its holdout shadow matte, alpha, and the auxiliary layers a denoiser
-//! reads (albedo, normal, depth of the first surface hit).
+//! The film: per-pixel accumulation of camera samples into the image's layers: the
+//! composite and its holdout shadow matte, alpha, and the auxiliary layers a denoiser
+//! reads (albedo, normal, depth of the first surface hit). Each sample counts for the
+//! pixel it was taken in with the weight its reconstruction filter gave it
+//! ([`crate::filter`], filter importance sampling): the radiance layers are weighted
+//! means, `Σ wᵢ Lᵢ / Σ wᵢ` (pbrt-v4's `RGBFilm`); the guide layers plain means.
 
 use glam::Vec3A;
 use heliodon_image::RgbImage;
@@ -39,6 +41,13 @@ pub(crate) struct PixelSums {
     holdout_background: Vec3A,
     delta: Vec3A,
     without: Vec3A,
+    /// Light the scene's lamps add to holdouts, unscaled ([`CameraSample::Holdout`]).
+    lamps: Vec3A,
+    /// Sum of the filter weights of the samples added.
+    weight: f32,
+    /// Samples added.
+    count: u32,
+    moments: Moments,
     albedo: Vec3A,
     normal: Vec3A,
     depth: f32,
@@ -56,11 +65,19 @@ pub(crate) struct Pixel {
 }
 
 impl PixelSums {
-    /// Adds one camera sample; false (and nothing added) if it is not finite.
-    pub(crate) fn add(&mut self, sample: CameraSample, first: Option<FirstHit>) -> bool {
-        if !self.add_radiance(sample) {
+    /// Adds one camera sample of filter weight `weight`; false (and nothing added) if it
+    /// is not finite.
+    pub(crate) fn add(
+        &mut self,
+        sample: CameraSample,
+        first: Option<FirstHit>,
+        weight: f32,
+    ) -> bool {
+        if !weight.is_finite() || !self.add_radiance(sample, weight) {
             return false;
         }
+        self.weight += weight;
+        self.count += 1;
         if let Some(f) = first {
             self.albedo += f.albedo;
             self.normal += f.normal;
@@ -70,31 +87,60 @@ impl PixelSums {
         true
     }
 
-    fn add_radiance(&mut self, sample: CameraSample) -> bool {
+    fn add_radiance(&mut self, sample: CameraSample, w: f32) -> bool {
+        let wd = f64::from(w);
         match sample {
             CameraSample::Object(l) if l.is_finite() => {
-                self.direct += l;
-                self.alpha += 1.0;
+                self.direct += w * l;
+                self.alpha += w;
+                self.moments.add([wd * luminance(l), 0.0, 0.0, 0.0]);
             }
-            CameraSample::Background(l) if l.is_finite() => self.direct += l,
+            CameraSample::Background(l) if l.is_finite() => {
+                self.direct += w * l;
+                self.moments.add([wd * luminance(l), 0.0, 0.0, 0.0]);
+            }
             CameraSample::Holdout {
                 background,
                 delta,
                 without,
-            } if background.is_finite() && delta.is_finite() && without.is_finite() => {
-                self.holdout_background += background;
-                self.delta += delta;
-                self.without += without;
+                lamps,
+            } if background.is_finite()
+                && delta.is_finite()
+                && without.is_finite()
+                && lamps.is_finite() =>
+            {
+                self.holdout_background += w * background;
+                self.delta += w * delta;
+                self.without += w * without;
+                self.lamps += w * lamps;
+                self.moments.add([
+                    wd * luminance(lamps),
+                    wd * luminance(background),
+                    wd * luminance(delta),
+                    wd * luminance(without),
+                ]);
             }
             _ => return false,
         }
         true
     }
 
-    /// The layers averaged over `spp` samples.
-    pub(crate) fn resolve(&self, spp: u32) -> Pixel {
-        let (composite, alpha, shadow) = self.resolve_radiance(spp);
-        let k = 1.0 / spp as f32;
+    /// The pixel's mean luminance and the standard error of that mean, W·m⁻²·sr⁻¹, over
+    /// the samples added (`None` below two samples), for adaptive sampling.
+    pub(crate) fn luminance_error(&self) -> Option<(f64, f64)> {
+        self.moments.ratio_error()
+    }
+
+    /// The layers: radiance, alpha and shadow matte as filter-weighted means, the guides
+    /// as plain means over the samples added (zero where none was, or where the weights
+    /// cancel).
+    pub(crate) fn resolve(&self) -> Pixel {
+        let (composite, alpha, shadow) = self.resolve_radiance();
+        let k = if self.count > 0 {
+            1.0 / self.count as f32
+        } else {
+            0.0
+        };
         let depth = if self.surface_samples > 0 {
             self.depth / self.surface_samples as f32
         } else {
@@ -110,16 +156,80 @@ impl PixelSums {
         }
     }
 
-    /// (composite, alpha, shadow matte) averaged over `spp` samples.
-    fn resolve_radiance(&self, spp: u32) -> (Vec3A, f32, Vec3A) {
-        let k = 1.0 / spp as f32;
+    /// (composite, alpha, shadow matte).
+    fn resolve_radiance(&self) -> (Vec3A, f32, Vec3A) {
+        let k = if self.weight > 0.0 {
+            1.0 / self.weight
+        } else {
+            0.0
+        };
         let ratio = Vec3A::select(
             self.without.cmpgt(Vec3A::ZERO),
             (Vec3A::ONE + self.delta / self.without).max(Vec3A::ZERO),
             Vec3A::ONE,
         );
-        let composite = (self.direct + self.holdout_background * ratio) * k;
-        (composite, self.alpha * k, ratio)
+        let composite = (self.direct + self.holdout_background * ratio + self.lamps) * k;
+        (
+            (composite).max(Vec3A::ZERO),
+            (self.alpha * k).clamp(0.0, 1.0),
+            ratio,
+        )
+    }
+}
+
+/// Rec.709 luminance of linear RGB.
+fn luminance(c: Vec3A) -> f64 {
+    f64::from(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z)
+}
+
+/// First and second moments of the luminances `x = (y, b, d, w)` of a pixel's samples:
+/// `y` what adds to the composite directly (objects, background, lamps on holdouts), and
+/// a holdout's background `b`, difference `d` and rendering without objects `w`; zeros
+/// where a sample has no such part. The composite's luminance is the ratio estimate
+/// `ȳ + b̄ (1 + d̄ / w̄)` ([`PixelSums::resolve`]), whose variance is found by the delta
+/// method: linearised around the means, the estimate is the mean of `z = a · x` with
+/// `a = (1, 1 + r, s, −s r)`, `r = d̄ / w̄`, `s = b̄ / w̄` (Cochran, *Sampling Techniques*,
+/// 3rd ed. 1977, §6.3, the variance of a ratio estimate), and `Var z̄ = aᵀ C a / n` with
+/// `C` the samples' covariance. So a holdout's error is measured in the composite's own
+/// units whatever the scale of `d` and `w` (the holdout material's reflectance, or the
+/// visibility fraction of the lecture's estimator).
+#[derive(Default)]
+struct Moments {
+    n: u32,
+    sum: [f64; 4],
+    /// `Σ xᵢ xⱼ`, row-major.
+    products: [[f64; 4]; 4],
+}
+
+impl Moments {
+    fn add(&mut self, x: [f64; 4]) {
+        self.n += 1;
+        for i in 0..4 {
+            self.sum[i] += x[i];
+            for j in 0..4 {
+                self.products[i][j] += x[i] * x[j];
+            }
+        }
+    }
+
+    /// (mean, standard error of the mean) of the composite's luminance.
+    fn ratio_error(&self) -> Option<(f64, f64)> {
+        if self.n < 2 {
+            return None;
+        }
+        let n = f64::from(self.n);
+        let mean = self.sum.map(|s| s / n);
+        let [_, b, d, w] = mean;
+        let (r, s) = if w > 0.0 { (d / w, b / w) } else { (0.0, 0.0) };
+        let a = [1.0, 1.0 + r, s, -s * r];
+        let mut variance = 0.0;
+        for i in 0..4 {
+            for j in 0..4 {
+                let c = (self.products[i][j] - n * mean[i] * mean[j]) / (n - 1.0);
+                variance += a[i] * a[j] * c;
+            }
+        }
+        Some((mean[0] + b * (1.0 + r), (variance.max(0.0) / n).sqrt()))
     }
 }
 

@@ -5,8 +5,10 @@
 //!
 //! Radiance is W·m⁻²·sr⁻¹ in linear Rec.709 along every ray. Each (pixel, sample) draws from
 //! its own random stream ([`crate::rng::Rng::for_pixel_sample`]: scrambled Sobol' points,
-//! stratified over the pixel's samples, for the first dimensions, then PCG), so an image
-//! depends on the seed and nothing else: not on the number of threads, not on scheduling.
+//! stratified over the pixel's samples, in named dimensions, one per use and bounce,
+//! [`crate::rng::Dimension`]; deep bounces PCG), drawn through a `PathSampler`, so an
+//! image depends on the seed and nothing else: not on the number of threads, not on
+//! scheduling, and a use's numbers not on what was drawn before it.
 //!
 //! # Holdouts
 //! A camera ray that hits a holdout surface shows the photographed background `B` behind it,
@@ -25,17 +27,19 @@
 //!   synthetic objects. With no synthetic object in view of the surface the ratio is exactly
 //!   1, so the surface reproduces the environment exactly.
 //! * [`HoldoutMode::Lecture`]: the lecture's `L_N = L_env(ω) (1/N) Σⱼ V(ωⱼ)`, the background
-//!   scaled by the fraction of N light samples not blocked by synthetic objects.
+//!   scaled by the fraction of N light samples not blocked by synthetic objects, plus what
+//!   the scene's lamps shed on the surface through the holdout material's reflectance.
 
 use glam::Vec3A;
 
 use crate::bsdf::Material;
 use crate::camera::Camera;
+use crate::filter::Filter;
 use crate::geometry::terminator::offset_ray_origin;
 use crate::geometry::{Hit, Ray};
 use crate::lights::local::LocalLights;
 use crate::lights::{EnvironmentLight, LightSample, SunDisk};
-use crate::rng::Rng;
+use crate::rng::{Dimension, Rng, SampleUse};
 use crate::sampling::{power_heuristic, Frame};
 use crate::SceneGeometry;
 
@@ -112,6 +116,8 @@ pub struct RenderSettings {
     /// bounces (Mitsuba 3's `rr_depth`, which counts segments, is this + 1); above
     /// `max_depth` it never starts.
     pub rr_depth: u32,
+    /// The pixel reconstruction filter ([`crate::filter`]).
+    pub filter: Filter,
 }
 
 impl Default for RenderSettings {
@@ -127,6 +133,7 @@ impl Default for RenderSettings {
             environment_estimator: EnvironmentEstimator::default(),
             terminator_fix: true,
             rr_depth: 4,
+            filter: Filter::default(),
         }
     }
 }
@@ -275,37 +282,46 @@ impl RenderScene {
     fn draw_direct(
         &self,
         s: &Shading,
-        rng: &mut Rng,
+        sampler: &mut PathSampler,
         settings: &RenderSettings,
         upper: bool,
     ) -> DrawnLights {
         let mut drawn = DrawnLights {
-            sun: self.sun.as_ref().map(|sun| sun.sample(rng.next_2d())),
+            sun: self
+                .sun
+                .as_ref()
+                .map(|sun| sun.sample(sampler.get_2d(SampleUse::Sun))),
             environment: None,
-            local: None,
+            local: self.sample_local_light(s.shadow_origin, sampler),
             lecture: None,
         };
-        if !self.lights.is_empty() {
-            let u_light = rng.next_f32();
-            let [a, b] = rng.next_2d();
-            drawn.local = self
-                .lights
-                .sample_li(s.shadow_origin, u_light, [a, b, rng.next_f32()]);
-        }
         if let Some(env) = &self.environment {
             match settings.environment_estimator {
                 EnvironmentEstimator::ImportanceSampled => {
                     // An opaque surface receives nothing from below its geometric normal
                     // (`light_sample_contribution`): skip those samples' radiance lookup.
                     let above = (!s.material.transmits()).then_some(s.ng);
-                    drawn.environment = env.finish_sample(env.start_sample(rng, upper), above);
+                    let bits = sampler.get_2d_bits(SampleUse::Environment);
+                    drawn.environment = env.finish_sample(env.start_sample(bits, upper), above);
                 }
                 EnvironmentEstimator::Lecture { directions } => {
-                    drawn.lecture = Some(self.lecture_environment(s, env, directions.max(1), rng));
+                    drawn.lecture =
+                        Some(self.lecture_environment(s, env, directions.max(1), &mut sampler.rng));
                 }
             }
         }
         drawn
+    }
+
+    /// A local light chosen by the light sampler and a point on it, seen from `p`.
+    fn sample_local_light(&self, p: Vec3A, sampler: &mut PathSampler) -> Option<LightSample> {
+        if self.lights.is_empty() {
+            return None;
+        }
+        let u_light = sampler.get_1d(SampleUse::LightChoice);
+        let u_triangle = sampler.get_1d(SampleUse::LocalLightTriangle);
+        let [a, b] = sampler.get_2d(SampleUse::LocalLight);
+        self.lights.sample_li(p, u_light, [u_triangle, a, b])
     }
 
     /// Whether the environment sample at `s` comes from the table over the upper hemisphere
@@ -420,7 +436,12 @@ impl RenderScene {
     }
 
     /// Radiance along a path by path tracing, from `start` on.
-    fn radiance(&self, start: PathStart, rng: &mut Rng, settings: &RenderSettings) -> Vec3A {
+    fn radiance(
+        &self,
+        start: PathStart,
+        sampler: &mut PathSampler,
+        settings: &RenderSettings,
+    ) -> Vec3A {
         let PathStart {
             mut ray,
             mut first,
@@ -458,14 +479,15 @@ impl RenderScene {
             }
             // Light samples first (their table and texel reads go out), the BSDF sample,
             // which does not depend on them, in between, then the light samples' shadow
-            // rays, which do: the random numbers of the lights, then of the BSDF.
+            // rays, which do (each draw from its own named dimension).
             let s = self.shade(&hit, ray.dir, settings);
             let upper = self.faces_up(&s, settings);
+            sampler.bounce = depth;
             let drawn =
-                (!s.material.is_delta()).then(|| self.draw_direct(&s, rng, settings, upper));
-            let u = rng.next_2d();
+                (!s.material.is_delta()).then(|| self.draw_direct(&s, sampler, settings, upper));
+            let u = sampler.get_2d(SampleUse::Bsdf);
             let u_lobe = if s.material.samples_lobe() {
-                rng.next_f32()
+                sampler.get_1d(SampleUse::BsdfLobe)
             } else {
                 0.0
             };
@@ -491,7 +513,7 @@ impl RenderScene {
             depth += 1;
             if depth >= settings.rr_depth {
                 let survive = beta.max_element().min(0.95);
-                if rng.next_f32() >= survive {
+                if sampler.get_1d(SampleUse::Roulette) >= survive {
                     break;
                 }
                 beta /= survive;
@@ -539,7 +561,7 @@ impl RenderScene {
     fn holdout_difference(
         &self,
         s: &Shading,
-        rng: &mut Rng,
+        sampler: &mut PathSampler,
         settings: &RenderSettings,
     ) -> (Vec3A, Vec3A) {
         let mut delta = Vec3A::ZERO;
@@ -572,31 +594,24 @@ impl RenderScene {
             }
         };
         if let Some(sun) = &self.sun {
-            let ls = sun.sample(rng.next_2d());
+            let ls = sun.sample(sampler.get_2d(SampleUse::Sun));
             light(&ls, &mut delta, &mut without);
         }
         if let Some(env) = &self.environment {
-            if let Some(ls) = env.sample_rng(rng) {
+            if let Some(ls) = env.sample_u32(sampler.get_2d_bits(SampleUse::Environment)) {
                 light(&ls, &mut delta, &mut without);
             }
         }
         // The scene's own lights are synthetic: what reaches the surface from them is in
         // `L_with` only (sampled as at any vertex, so that BSDF rays that hit an emitter
         // weigh against it in `radiance`).
-        if !self.lights.is_empty() {
-            let u_light = rng.next_f32();
-            let [a, b] = rng.next_2d();
-            if let Some(ls) =
-                self.lights
-                    .sample_li(s.shadow_origin, u_light, [a, b, rng.next_f32()])
-            {
-                delta += self.light_sample_contribution(s, &ls, settings);
-            }
+        if let Some(ls) = self.sample_local_light(s.shadow_origin, sampler) {
+            delta += self.light_sample_contribution(s, &ls, settings);
         }
         // A BSDF ray sees the lights in `without`; where it hits a synthetic object, `with`
         // sees the object instead.
-        let u = rng.next_2d();
-        let u_lobe = rng.next_f32();
+        let u = sampler.get_2d(SampleUse::Bsdf);
+        let u_lobe = sampler.get_1d(SampleUse::BsdfLobe);
         if let Some(bs) = s.material.sample(s.wo_local, u, u_lobe) {
             let wi = s.frame.to_world(bs.wi);
             if wi.dot(s.ng) > 0.0 {
@@ -626,7 +641,7 @@ impl RenderScene {
                             prev,
                             camera: false,
                         };
-                        let with = self.radiance(start, rng, settings);
+                        let with = self.radiance(start, sampler, settings);
                         delta += bs.weight * with - lights;
                     }
                 }
@@ -671,12 +686,32 @@ impl RenderScene {
         }
     }
 
+    /// The light the scene's lamps and emissive shapes shed on a holdout point, for the
+    /// lecture's estimator, which has no rendering without objects to scale it by: one
+    /// local-light sample through the holdout material's own reflectance, without MIS (no
+    /// BSDF ray counts the lamps here).
+    fn holdout_lamps(
+        &self,
+        s: &Shading,
+        sampler: &mut PathSampler,
+        settings: &RenderSettings,
+    ) -> Vec3A {
+        let Some(ls) = self.sample_local_light(s.shadow_origin, sampler) else {
+            return Vec3A::ZERO;
+        };
+        let light_only = RenderSettings {
+            mis: false,
+            ..*settings
+        };
+        self.light_sample_contribution(s, &ls, &light_only)
+    }
+
     /// One camera sample: what it saw, and the first surface it hit (for the film's
     /// albedo, normal and depth layers).
     pub(crate) fn camera_sample(
         &self,
         ray: Ray,
-        rng: &mut Rng,
+        sampler: &mut PathSampler,
         settings: &RenderSettings,
     ) -> (CameraSample, Option<FirstHit>) {
         let hit = self.geometry.intersect(&ray);
@@ -689,14 +724,17 @@ impl RenderScene {
             },
             depth: h.t * ray.dir.length(),
         });
-        (self.camera_sample_seeing(ray, hit, rng, settings), first)
+        (
+            self.camera_sample_seeing(ray, hit, sampler, settings),
+            first,
+        )
     }
 
     fn camera_sample_seeing(
         &self,
         ray: Ray,
         hit: Option<Hit>,
-        rng: &mut Rng,
+        sampler: &mut PathSampler,
         settings: &RenderSettings,
     ) -> CameraSample {
         let camera_prev = Previous {
@@ -713,17 +751,24 @@ impl RenderScene {
                     .map(|b| b.eval(ray.dir))
                     .unwrap_or_else(|| self.escaped(ray.dir, camera_prev, settings, false));
                 let s = self.shade(&hit, ray.dir, settings);
-                let (delta, without) = match settings.holdout {
-                    HoldoutMode::Differential => self.holdout_difference(&s, rng, settings),
+                let (delta, without, lamps) = match settings.holdout {
+                    HoldoutMode::Differential => {
+                        let (delta, without) = self.holdout_difference(&s, sampler, settings);
+                        (delta, without, Vec3A::ZERO)
+                    }
                     HoldoutMode::Lecture => {
-                        let v = self.holdout_visibility(&s, rng);
-                        (Vec3A::splat(v - 1.0), Vec3A::ONE)
+                        // `L_N = B V̄` as the film's ratio `B (1 + Σδ / Σw)` with
+                        // `δ = B (V − 1)`, `w = B`: the sample's own `B V`, in radiance.
+                        let v = self.holdout_visibility(&s, &mut sampler.rng);
+                        let lamps = self.holdout_lamps(&s, sampler, settings);
+                        (background * (v - 1.0), background, lamps)
                     }
                 };
                 CameraSample::Holdout {
                     background,
                     delta,
                     without,
+                    lamps,
                 }
             }
             Some(hit) => {
@@ -734,10 +779,38 @@ impl RenderScene {
                     prev: camera_prev,
                     camera: true,
                 };
-                CameraSample::Object(self.radiance(start, rng, settings))
+                CameraSample::Object(self.radiance(start, sampler, settings))
             }
             None => CameraSample::Background(self.escaped(ray.dir, camera_prev, settings, true)),
         }
+    }
+}
+
+/// The random numbers of one camera sample's path: its stream and the bounce whose named
+/// dimensions ([`Dimension::at`]) the next draws take.
+pub(crate) struct PathSampler {
+    /// The (pixel, sample) stream; unnamed draws (the lecture's loops) take its PCG part.
+    pub rng: Rng,
+    /// The current bounce (0: the surface the camera ray hit).
+    pub bounce: u32,
+}
+
+impl PathSampler {
+    /// A path's sampler at bounce 0.
+    pub(crate) fn new(rng: Rng) -> Self {
+        Self { rng, bounce: 0 }
+    }
+
+    fn get_1d(&mut self, use_: SampleUse) -> f32 {
+        self.rng.get_1d(Dimension::at(use_, self.bounce))
+    }
+
+    fn get_2d(&mut self, use_: SampleUse) -> [f32; 2] {
+        self.rng.get_2d(Dimension::at(use_, self.bounce))
+    }
+
+    fn get_2d_bits(&mut self, use_: SampleUse) -> [u32; 2] {
+        self.rng.get_2d_bits(Dimension::at(use_, self.bounce))
     }
 }
 
@@ -781,28 +854,15 @@ pub(crate) enum CameraSample {
     Object(Vec3A),
     /// The environment directly.
     Background(Vec3A),
-    /// A holdout: the photograph behind it and one sample each of `L_with − L_without` and
-    /// `L_without`.
+    /// A holdout: the photograph behind it, one sample each of `L_with − L_without` and
+    /// `L_without` (their ratio over the pixel's samples scales the photograph), and light
+    /// added as it is (the lamps on a lecture-mode holdout).
     Holdout {
         background: Vec3A,
         delta: Vec3A,
         without: Vec3A,
+        lamps: Vec3A,
     },
-}
-
-impl CameraSample {
-    /// Rec.709 luminance of what the sample adds to the composite (for a holdout, the
-    /// background changed by this sample's difference), W·m⁻²·sr⁻¹, for per-pixel
-    /// variance estimates.
-    pub(crate) fn luminance(&self) -> f32 {
-        let c = match self {
-            CameraSample::Object(l) | CameraSample::Background(l) => *l,
-            CameraSample::Holdout {
-                background, delta, ..
-            } => *background + *delta,
-        };
-        0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
-    }
 }
 
 /// The first surface a camera ray hit, for the film's auxiliary layers.

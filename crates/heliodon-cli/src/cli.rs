@@ -46,6 +46,8 @@ pub enum Command {
     /// Environment maps: convert between projections, find the sun.
     #[command(subcommand)]
     Envmap(EnvmapCommand),
+    /// The interactive heliodon: render a scene progressively in a local web page.
+    View(crate::cmd::view::ViewArgs),
 }
 
 /// `heliodon envmap …`

@@ -71,8 +71,8 @@ pub mod spec;
 
 pub use display::{Meter, ToneMap};
 pub use error::{Error, Result};
-pub use heliodon_render::integrator::HoldoutMode;
-pub use heliodon_render::scene::description::ExposureMode;
+pub use heliodon_render::integrator::{HoldoutMode, RenderSettings};
+pub use heliodon_render::scene::description::{ExposureMode, MAX_SCENE_BYTES};
 pub use heliodon_sky::sun_events::{SunEvent, SunEvents};
 pub use moment::{DaySpan, Moment, MOMENT_KEYWORDS};
 pub use place::Place;

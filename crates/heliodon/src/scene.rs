@@ -367,6 +367,18 @@ impl Scene {
         })
     }
 
+    /// Renders `settings` under the lights the scene holds now (frame 0's, built when the
+    /// scene was loaded, or those of the last [`Scene::render_with`]) without building them
+    /// again: one pass of a progressive render, which the caller accumulates over passes
+    /// with different seeds (`heliodon view`). RGB radiance, W·m⁻²·sr⁻¹.
+    pub fn render_pass(&self, settings: &RenderSettings) -> Result<RgbImage> {
+        let scene = self
+            .render_scene
+            .lock()
+            .map_err(|_| crate::error::Error::Failed("a previous render panicked".into()))?;
+        Ok(render(&scene, settings, &|_| {}).image)
+    }
+
     /// The true elevation of the sun's centre in frame `index`, degrees, when the scene
     /// places the sun by place and time; else by its angles; `None` without a sun.
     pub fn sun_elevation_deg(&self, index: usize) -> Option<f64> {

@@ -15,6 +15,7 @@ mod sun_path;
 mod sun_times;
 mod time;
 mod tonemapping;
+pub(crate) mod view;
 
 use crate::cli::{Cli, ColorCommand, Command, EnvmapCommand, SkyCommand, SunCommand};
 
@@ -39,5 +40,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Merge(args) => merge::run(&args),
         Command::Envmap(EnvmapCommand::Convert(args)) => envmap::convert_map(&args),
         Command::Envmap(EnvmapCommand::Sun(args)) => envmap::sun(&args),
+        Command::View(args) => view::run(&args),
     }
 }

@@ -1,0 +1,155 @@
+//! Latency of `heliodon view` through its WebSocket API: the time from a change of the
+//! view (a new time of day) to the first image (the quick first look) and to the first
+//! full-size image, and refinements (full-size frames) per second while a view converges.
+//! The server runs in this process exactly as `heliodon view` runs it; the client is a
+//! plain WebSocket client on loopback.
+//!
+//! `cargo bench -p heliodon-view --bench latency -- SCENE.toml [--runs N] [--seconds S]`;
+//! prints one JSON object (bench/view/run.sh writes it to bench/view/results.json).
+
+use std::time::{Duration, Instant};
+
+use futures_util::{SinkExt, StreamExt};
+use heliodon_view::{Server, ServerOptions};
+use tokio_tungstenite::tungstenite::client::IntoClientRequest;
+use tokio_tungstenite::tungstenite::http::HeaderValue;
+use tokio_tungstenite::tungstenite::Message;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn load_average() -> Option<[f64; 3]> {
+    let text = std::fs::read_to_string("/proc/loadavg").ok()?;
+    let v: Vec<f64> = text
+        .split_whitespace()
+        .take(3)
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    (v.len() == 3).then(|| [v[0], v[1], v[2]])
+}
+
+/// Header words 1..8 of a frame: version, generation, width, height, spp, flags, 0.
+fn words(b: &[u8]) -> Vec<u32> {
+    (1..8)
+        .map(|i| u32::from_le_bytes(b[4 * i..4 * i + 4].try_into().unwrap()))
+        .collect()
+}
+
+#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
+async fn main() {
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--bench")
+        .collect();
+    let Some(scene) = args.first().filter(|a| !a.starts_with("--")).cloned() else {
+        eprintln!("usage: cargo bench -p heliodon-view --bench latency -- SCENE.toml [--runs N] [--seconds S]");
+        return;
+    };
+    let flag = |name: &str, default: f64| -> f64 {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default)
+    };
+    let runs = flag("--runs", 7.0) as usize;
+    let seconds = flag("--seconds", 3.0);
+    let load_before = load_average();
+    let mut options = ServerOptions::new(&scene);
+    options.max_spp = 100_000;
+    let server = Server::bind(&options).expect("the scene loads");
+    let addr = server.local_addr();
+    let token = server.token().to_string();
+    tokio::spawn(server.serve(std::future::pending()));
+    let mut request = format!("ws://{addr}/ws?token={token}")
+        .into_client_request()
+        .unwrap();
+    request.headers_mut().insert(
+        "Origin",
+        HeaderValue::from_str(&format!("http://127.0.0.1:{}", addr.port())).unwrap(),
+    );
+    let (mut ws, _) = tokio_tungstenite::connect_async(request).await.unwrap();
+    let hello: serde_json::Value = loop {
+        if let Some(Ok(Message::Text(t))) = ws.next().await {
+            break serde_json::from_str(&t).unwrap();
+        }
+    };
+    let mut params = hello["params"].clone();
+    let (mut first, mut full, mut rates, mut sizes) = (vec![], vec![], vec![], (0, 0));
+    // Run 0 warms up (the sky's tables, the page cache); runs 1.. are measured.
+    for run in 0..=runs {
+        let generation = run as u32 + 1;
+        // A new time of day each run: 10:00, 10:20, …
+        params["minutes"] = serde_json::json!(600.0 + 20.0 * run as f64);
+        let message =
+            serde_json::json!({"type": "view", "generation": generation, "params": params});
+        let sent = Instant::now();
+        ws.send(Message::Text(message.to_string().into()))
+            .await
+            .unwrap();
+        let (mut t_first, mut t_full) = (None, None);
+        let mut spp_at_full = 0;
+        let last_spp = loop {
+            let Some(Ok(msg)) = tokio::time::timeout(Duration::from_secs(120), ws.next())
+                .await
+                .expect("a frame within 120 s")
+            else {
+                panic!("the socket closed");
+            };
+            let Message::Binary(b) = msg else { continue };
+            let w = words(&b);
+            if w[1] != generation {
+                continue;
+            }
+            let now = sent.elapsed().as_secs_f64();
+            t_first.get_or_insert(now);
+            if w[5] & 1 == 0 {
+                sizes = (w[2], w[3]);
+                if t_full.is_none() {
+                    t_full = Some(now);
+                    spp_at_full = w[4];
+                }
+                if now - t_full.unwrap() >= seconds {
+                    break w[4];
+                }
+            }
+        };
+        if run == 0 {
+            continue;
+        }
+        let span = sent.elapsed().as_secs_f64() - t_full.unwrap();
+        first.push(1e3 * t_first.unwrap());
+        full.push(1e3 * t_full.unwrap());
+        // Refinements: passes accumulated (the spp counter) per second, which counts a pass
+        // even where the client saw only the newest of two.
+        rates.push(f64::from(last_spp - spp_at_full) / span);
+    }
+    let report = serde_json::json!({
+        "scene": scene,
+        "width": sizes.0,
+        "height": sizes.1,
+        "runs": runs,
+        "seconds_per_run": seconds,
+        "first_image_ms_median": median(first.clone()),
+        "first_full_image_ms_median": median(full.clone()),
+        "refinements_per_second_median": median(rates.clone()),
+        "first_image_ms": first,
+        "first_full_image_ms": full,
+        "refinements_per_second": rates,
+        "threads": std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+        "load_average_before": load_before,
+        "load_average_after": load_average(),
+        "targets": {"first_image_ms": 100, "refinements_per_second": 10},
+    });
+    println!("{}", serde_json::to_string_pretty(&report).unwrap());
+}

@@ -1,0 +1,268 @@
+//! The render worker: one OS thread per connected page (never the async runtime), which
+//! renders progressive passes of the current view and accumulates them. A new view
+//! cancels the accumulation between passes; the worker ends when its page goes.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::mpsc::{Receiver, TryRecvError};
+use std::sync::Arc;
+use std::time::Instant;
+
+use axum::body::Bytes;
+use heliodon::{RenderOptions, RenderSettings, Scene};
+use heliodon_image::RgbImage;
+use serde_json::json;
+use tokio::sync::{mpsc, watch};
+
+use crate::error::{bad, Error, Result};
+use crate::frame::encode_frame;
+use crate::hud::hud;
+use crate::params::ViewParams;
+use crate::save::{save, SaveRequest};
+
+/// What the page asks of its worker.
+pub enum Command {
+    /// Render this view from scratch (a new generation).
+    View {
+        /// The page's generation id, echoed in every frame of this view.
+        generation: u32,
+        /// The view's parameters.
+        params: ViewParams,
+    },
+    /// Save the image accumulated so far, or the scene that reproduces it.
+    Save(SaveRequest),
+}
+
+/// The scene file the viewer was started on, shared by its workers.
+pub struct Source {
+    /// The scene file, parsed.
+    pub table: toml::Table,
+    /// Its folder: the base of its relative paths, and the only folder the page may read
+    /// or write.
+    pub folder: PathBuf,
+    /// The scene file's stem, for saved files' names.
+    pub stem: String,
+    /// Samples per pixel after which a view stops refining.
+    pub max_spp: u32,
+}
+
+/// Counts the workers alive (for tests and the status line).
+pub struct Alive(Arc<AtomicUsize>);
+
+impl Alive {
+    fn new(counter: &Arc<AtomicUsize>) -> Alive {
+        counter.fetch_add(1, Ordering::SeqCst);
+        Alive(counter.clone())
+    }
+}
+
+impl Drop for Alive {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// One view being refined.
+struct Accumulation {
+    generation: u32,
+    params: ViewParams,
+    scene: Scene,
+    /// The scene file text with the view written in (what "Save scene" writes).
+    table: toml::Table,
+    settings: RenderSettings,
+    /// Sum of the passes' radiance, W·m⁻²·sr⁻¹.
+    sum: Vec<f32>,
+    spp: u32,
+    preview_sent: bool,
+    hud_sent: bool,
+    started: Instant,
+}
+
+impl Accumulation {
+    fn mean(&self) -> RgbImage {
+        let mut image = RgbImage::new(self.settings.width, self.settings.height);
+        let n = self.spp.max(1) as f32;
+        for (out, s) in image.data_mut().iter_mut().zip(&self.sum) {
+            *out = s / n;
+        }
+        image
+    }
+}
+
+/// Runs the worker until `commands` closes or nobody watches `frames`.
+pub fn run(
+    source: Arc<Source>,
+    commands: Receiver<Command>,
+    frames: watch::Sender<Option<Bytes>>,
+    texts: mpsc::Sender<String>,
+    alive: &Arc<AtomicUsize>,
+) {
+    let _alive = Alive::new(alive);
+    let mut current: Option<Accumulation> = None;
+    let say = |value: serde_json::Value| {
+        // A full queue means the page is not reading: it gets the next message or none.
+        let _ = texts.try_send(value.to_string());
+    };
+    loop {
+        if frames.is_closed() {
+            return;
+        }
+        let refining = current
+            .as_ref()
+            .is_some_and(|c| !c.preview_sent || c.spp < source.max_spp);
+        let command = if refining {
+            match commands.try_recv() {
+                Ok(c) => Some(c),
+                Err(TryRecvError::Empty) => None,
+                Err(TryRecvError::Disconnected) => return,
+            }
+        } else {
+            match commands.recv() {
+                Ok(c) => Some(c),
+                Err(_) => return,
+            }
+        };
+        match command {
+            Some(Command::View { generation, params }) => {
+                // Only the newest of several queued views is worth starting.
+                let mut newest = (generation, params);
+                let mut saves = Vec::new();
+                loop {
+                    match commands.try_recv() {
+                        Ok(Command::View { generation, params }) => newest = (generation, params),
+                        Ok(Command::Save(s)) => saves.push(s),
+                        Err(TryRecvError::Empty) => break,
+                        Err(TryRecvError::Disconnected) => return,
+                    }
+                }
+                current = None;
+                match start(&source, newest.0, newest.1) {
+                    Ok(acc) => current = Some(acc),
+                    Err(e) => say(
+                        json!({"type": "error", "generation": newest.0, "message": e.to_string()}),
+                    ),
+                }
+                for s in saves {
+                    say(save_reply(&source, current.as_ref(), s));
+                }
+                continue;
+            }
+            Some(Command::Save(request)) => {
+                say(save_reply(&source, current.as_ref(), request));
+                continue;
+            }
+            None => {}
+        }
+        let Some(acc) = current.as_mut() else {
+            continue;
+        };
+        match step(acc) {
+            Ok(frame) => {
+                frames.send_replace(Some(Bytes::from(frame)));
+            }
+            Err(e) => {
+                say(
+                    json!({"type": "error", "generation": acc.generation, "message": e.to_string()}),
+                );
+                current = None;
+                continue;
+            }
+        }
+        if acc.spp >= 1 && !acc.hud_sent {
+            acc.hud_sent = true;
+            let mut value = hud(&acc.params);
+            value["generation"] = json!(acc.generation);
+            value["first_full_pass_ms"] = json!(acc.started.elapsed().as_secs_f64() * 1e3);
+            say(value);
+        }
+    }
+}
+
+/// Loads the view's scene: the source scene file with the view's parameters written in.
+fn start(source: &Source, generation: u32, params: ViewParams) -> Result<Accumulation> {
+    let started = Instant::now();
+    if let Some(file) = &params.environment {
+        crate::security::resolve_under(&source.folder, file)?;
+    }
+    let table = params.apply(&source.table)?;
+    let text = toml::to_string(&table).map_err(|e| Error::Failed(format!("scene TOML: {e}")))?;
+    let scene = Scene::from_toml_str(&text, &source.folder)?;
+    let mut settings = scene.settings(&RenderOptions::default())?;
+    settings.spp = 1;
+    let pixels = settings.width as usize * settings.height as usize;
+    Ok(Accumulation {
+        generation,
+        params,
+        scene,
+        table,
+        settings,
+        sum: vec![0.0; pixels * 3],
+        spp: 0,
+        preview_sent: false,
+        hud_sent: false,
+        started,
+    })
+}
+
+/// Side of the first pass's pixels in full-resolution pixels: the first image comes at a
+/// sixteenth of a full pass's cost.
+const PREVIEW_DIVISOR: u32 = 4;
+
+/// Renders one pass and returns the frame message to send.
+fn step(acc: &mut Accumulation) -> Result<Vec<u8>> {
+    let base_seed = acc.settings.seed;
+    if !acc.preview_sent {
+        acc.preview_sent = true;
+        let mut quick = acc.settings;
+        quick.width = (quick.width / PREVIEW_DIVISOR).max(1);
+        quick.height = (quick.height / PREVIEW_DIVISOR).max(1);
+        let image = acc.scene.render_pass(&quick)?;
+        return Ok(encode_frame(&image, acc.generation, 0, true));
+    }
+    let mut pass = acc.settings;
+    // Each pass its own random streams: seed, seed + 1, … (the scene's seed first).
+    pass.seed = base_seed.wrapping_add(u64::from(acc.spp));
+    let image = acc.scene.render_pass(&pass)?;
+    if image.data().len() != acc.sum.len() {
+        return Err(bad("the pass came back at another size"));
+    }
+    for (s, v) in acc.sum.iter_mut().zip(image.data()) {
+        // A non-finite sample would poison the sum for good; the renderer drops those, and
+        // this keeps it so.
+        if v.is_finite() {
+            *s += v;
+        }
+    }
+    acc.spp += 1;
+    Ok(encode_frame(&acc.mean(), acc.generation, acc.spp, false))
+}
+
+/// Answers a save request (written atomically under the scene's folder).
+fn save_reply(
+    source: &Source,
+    current: Option<&Accumulation>,
+    request: SaveRequest,
+) -> serde_json::Value {
+    let Some(acc) = current.filter(|a| a.spp > 0) else {
+        return json!({"type": "error", "message": "nothing rendered yet to save"});
+    };
+    let what = request.what.clone();
+    match save(source, &acc.table, &acc.mean(), acc.spp, &request) {
+        Ok(path) => json!({
+            "type": "saved",
+            "what": what,
+            "file": relative(&source.folder, &path),
+            "spp": acc.spp,
+            "generation": acc.generation,
+        }),
+        Err(e) => json!({"type": "error", "message": e.to_string()}),
+    }
+}
+
+/// `path` relative to `folder` where it is inside, for the page.
+fn relative(folder: &Path, path: &Path) -> String {
+    path.strip_prefix(folder)
+        .unwrap_or(path)
+        .display()
+        .to_string()
+}

@@ -1,0 +1,276 @@
+"""End-to-end test of `heliodon view` in a real browser: headless Chromium (Debian's
+`chromium`) driven by Playwright's Python package.
+
+It starts `heliodon view` on port 0, reads the URL from the first line of stdout, loads the
+page, waits for an image, drags "Time of day" from noon towards sunset and checks that the
+image changes and the shadow moves the right way (East, to the right of a camera looking
+North), presses `*` and checks the displayed pixels change while rendering does not restart,
+and saves the scene and checks that `heliodon render` of it reproduces the view.
+
+Environment: HELIODON_BIN (default target/debug/heliodon), CHROMIUM (default
+/usr/bin/chromium), HELIODON_VIEW_SCREENSHOTS (a folder: screenshots for docs/view.md).
+"""
+
+import json
+import os
+import pathlib
+import struct
+import subprocess
+import zlib
+
+import pytest
+from playwright.sync_api import sync_playwright
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+TARGET = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+BIN = pathlib.Path(os.environ.get("HELIODON_BIN", TARGET / "debug" / "heliodon"))
+CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
+SHOTS = os.environ.get("HELIODON_VIEW_SCREENSHOTS")
+
+# A grey ball on a green lawn at DTU Lyngby on the March equinox, the camera South of it
+# looking North (East on the right), small so the test is quick.
+SCENE = """
+[camera]
+position = [0.0, 1.4, 3.0]
+look_at = [0.0, 0.25, 0.0]
+fov_deg = 40
+
+[film]
+width = 160
+height = 90
+spp = 8
+max_depth = 2
+seed = 1
+output = "ball.exr"
+
+[tonemap]
+operator = "reinhard2002"
+
+[[shape]]
+type = "plane"
+size = [4000, 4000]
+material = { type = "diffuse", reflectance = [0.08, 0.35, 0.06] }
+
+[[shape]]
+type = "sphere"
+radius = 0.3
+translate = [0.0, 0.3, 0.0]
+material = { type = "diffuse", reflectance = [0.75, 0.72, 0.68] }
+
+[sky]
+model = "preetham"
+turbidity = 3
+
+[sun]
+latitude_deg = 55.7858
+longitude_deg = 12.5233
+time = "2026-03-20T12:00:00+01:00"
+"""
+
+MAX_SPP = 16
+
+
+def read_png_rgb(path):
+    """The RGB bytes of an 8-bit RGB PNG (what `heliodon render` writes), without Pillow."""
+    data = pathlib.Path(path).read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    pos, idat, width, height = 8, b"", 0, 0
+    while pos < len(data):
+        (length,) = struct.unpack(">I", data[pos : pos + 4])
+        kind = data[pos + 4 : pos + 8]
+        body = data[pos + 8 : pos + 8 + length]
+        if kind == b"IHDR":
+            width, height, depth, colour = struct.unpack(">IIBB", body[:10])
+            assert (depth, colour) == (8, 2), "8-bit RGB"
+        elif kind == b"IDAT":
+            idat += body
+        pos += 12 + length
+    raw = zlib.decompress(idat)
+    stride = 3 * width
+    out = bytearray(height * stride)
+    prev = bytearray(stride)
+    for y in range(height):
+        f = raw[y * (stride + 1)]
+        line = bytearray(raw[y * (stride + 1) + 1 : (y + 1) * (stride + 1)])
+        for i in range(stride):
+            a = line[i - 3] if i >= 3 else 0
+            b = prev[i]
+            c = prev[i - 3] if i >= 3 else 0
+            if f == 1:
+                line[i] = (line[i] + a) & 255
+            elif f == 2:
+                line[i] = (line[i] + b) & 255
+            elif f == 3:
+                line[i] = (line[i] + (a + b) // 2) & 255
+            elif f == 4:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                pred = a if pa <= pb and pa <= pc else (b if pb <= pc else c)
+                line[i] = (line[i] + pred) & 255
+        out[y * stride : (y + 1) * stride] = line
+        prev = line
+    return width, height, bytes(out)
+
+
+def canvas_rgb(page):
+    """The canvas as shown: width, height, RGB bytes."""
+    w, h, data = page.evaluate(
+        """() => {
+            const c = document.getElementById('image');
+            const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+            const rgb = [];
+            for (let i = 0; i < d.length; i += 4) rgb.push(d[i], d[i + 1], d[i + 2]);
+            return [c.width, c.height, rgb];
+        }"""
+    )
+    return w, h, bytes(data)
+
+
+def mean_abs_diff(a, b):
+    assert len(a) == len(b)
+    return sum(abs(x - y) for x, y in zip(a, b)) / len(a)
+
+
+def block_means(w, h, rgb, block=10):
+    """Means of block × block tiles, per channel: noise averages out, the picture stays."""
+    out = []
+    for by in range(0, h - block + 1, block):
+        for bx in range(0, w - block + 1, block):
+            for c in range(3):
+                s = 0
+                for y in range(by, by + block):
+                    row = 3 * (y * w + bx) + c
+                    s += sum(rgb[row : row + 3 * block : 3])
+                out.append(s / (block * block))
+    return out
+
+
+def shadow_centroid_x(w, h, rgb):
+    """Mean x of the lawn's shadowed pixels (green, much darker than the lawn's median),
+    relative to the image centre (the ball's), in pixels."""
+    lawn = []
+    for y in range(h // 3, h):
+        for x in range(w):
+            r, g, b = rgb[3 * (y * w + x) : 3 * (y * w + x) + 3]
+            if g > 1.3 * r and g > 1.3 * b:
+                lawn.append((x, g))
+    assert len(lawn) > w, "the lawn is in view"
+    median = sorted(g for _, g in lawn)[len(lawn) // 2]
+    dark = [x for x, g in lawn if g < 0.6 * median]
+    assert dark, "a shadow on the lawn"
+    return sum(dark) / len(dark) - w / 2
+
+
+def wait_converged(page, generation=None):
+    page.wait_for_function(
+        f"""() => {{
+            const s = window.heliodon;
+            return s.shownGeneration === s.generation && !s.preview && s.spp >= {MAX_SPP}
+                {'' if generation is None else f'&& s.generation === {generation}'};
+        }}""",
+        timeout=120_000,
+    )
+
+
+@pytest.fixture()
+def server(tmp_path):
+    if not BIN.exists():
+        pytest.fail(f"{BIN} is missing: build it with `cargo build -p heliodon-cli`")
+    scene = tmp_path / "ball.toml"
+    scene.write_text(SCENE)
+    proc = subprocess.Popen(
+        [str(BIN), "view", str(scene), "--port", "0", "--max-spp", str(MAX_SPP)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        url = proc.stdout.readline().strip()
+        assert url.startswith("http://127.0.0.1:") and "/?token=" in url, url
+        yield url, tmp_path
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+
+
+def screenshot(page, name):
+    if SHOTS:
+        pathlib.Path(SHOTS).mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(pathlib.Path(SHOTS) / name))
+
+
+def test_view_in_a_browser(server):
+    url, folder = server
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1180, "height": 760})
+        page.goto(url)
+        # Every control has a visible label (and so is scriptable by it).
+        for label in ["Date", "Time of day", "Latitude", "Longitude", "Orientation",
+                      "Sky model", "Turbidity", "Sun", "Exposure", "Tone mapping"]:
+            assert page.get_by_label(label, exact=True).is_visible(), label
+        wait_converged(page)
+        w, h, noon = canvas_rgb(page)
+        assert (w, h) == (160, 90)
+        noon_shadow = shadow_centroid_x(w, h, noon)
+        assert page.locator("#hud-spp").inner_text() == str(MAX_SPP)
+        assert "°" in page.locator("#hud-elevation").inner_text()
+        screenshot(page, "view-noon.png")
+
+        # Drag "Time of day" from noon to 40 minutes before sunset.
+        slider = page.get_by_label("Time of day", exact=True)
+        box = slider.bounding_box()
+        lo, hi = float(slider.get_attribute("min")), float(slider.get_attribute("max"))
+        sunset = float(page.locator(".mark-sunset").get_attribute("data-minutes"))
+        x_of = lambda minutes: box["x"] + box["width"] * (minutes - lo) / (hi - lo)
+        generation = page.evaluate("window.heliodon.generation")
+        page.mouse.move(x_of(float(slider.input_value())), box["y"] + box["height"] / 2)
+        page.mouse.down()
+        for step in range(1, 11):
+            t = 720 + (sunset - 40 - 720) * step / 10
+            page.mouse.move(x_of(t), box["y"] + box["height"] / 2)
+        page.mouse.up()
+        evening = float(slider.input_value())
+        assert sunset - 60 < evening < sunset - 20, (evening, sunset)
+        assert page.evaluate("window.heliodon.generation") > generation
+        wait_converged(page)
+        _, _, dusk = canvas_rgb(page)
+        assert mean_abs_diff(noon, dusk) > 5, "the image changes"
+        dusk_shadow = shadow_centroid_x(w, h, dusk)
+        # The sun low in the West: the shadow falls East, to the right of the ball.
+        assert dusk_shadow > noon_shadow + 10, (noon_shadow, dusk_shadow)
+        screenshot(page, "view-evening.png")
+
+        # '*': the lecture's γ 1.8 in the page; the render goes on.
+        before = page.evaluate("[window.heliodon.generation, window.heliodon.spp, window.heliodon.frames]")
+        page.locator("body").press("*")
+        _, _, gamma = canvas_rgb(page)
+        after = page.evaluate("[window.heliodon.generation, window.heliodon.spp, window.heliodon.frames]")
+        assert mean_abs_diff(dusk, gamma) > 2, "the displayed pixels change"
+        assert after[0] == before[0] and after[1] >= before[1], (before, after)
+        assert page.get_by_label("Lecture γ 1.8 (*)").is_checked()
+        screenshot(page, "view-evening-gamma18.png")
+        page.locator("body").press("*")
+
+        # Save the scene; `heliodon render` of it reproduces the view.
+        _, _, shown = canvas_rgb(page)
+        page.get_by_role("button", name="Save scene").click()
+        page.wait_for_function("window.heliodon.saved.length >= 1", timeout=30_000)
+        saved = page.evaluate("window.heliodon.saved[0]")
+        assert saved["spp"] == MAX_SPP
+        browser.close()
+
+    scene_file = folder / saved["file"]
+    assert scene_file.is_file() and scene_file.parent == folder
+    report = subprocess.run(
+        [str(BIN), "render", str(scene_file), "--json"],
+        capture_output=True, text=True, check=True,
+    )
+    png = json.loads(report.stdout)["frames_rendered"][0]["output"]
+    rw, rh, rendered = read_png_rgb(png)
+    assert (rw, rh) == (w, h)
+    # Another random stream at the same samples per pixel: the same picture within noise.
+    shown_blocks, rendered_blocks = block_means(w, h, shown), block_means(w, h, rendered)
+    diff = mean_abs_diff(shown_blocks, rendered_blocks)
+    assert diff < 3.0, f"saved scene renders {diff:.2f} levels off the view (10 × 10 block means)"
+    assert mean_abs_diff(shown_blocks, block_means(w, h, noon)) > 5, "…and not the noon view"

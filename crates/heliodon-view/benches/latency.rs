@@ -86,6 +86,7 @@ async fn main() {
     };
     let mut params = hello["params"].clone();
     let (mut first, mut full, mut rates, mut sizes) = (vec![], vec![], vec![], (0, 0));
+    let (mut build, mut look) = (vec![], vec![]);
     // Run 0 warms up (the sky's tables, the page cache); runs 1.. are measured.
     for run in 0..=runs {
         let generation = run as u32 + 1;
@@ -106,6 +107,16 @@ async fn main() {
             else {
                 panic!("the socket closed");
             };
+            if let Message::Text(t) = &msg {
+                let m: serde_json::Value = serde_json::from_str(t).unwrap_or_default();
+                if m["type"] == "hud" && m["generation"] == generation && run > 0 {
+                    build.push(m["timing_ms"]["scene"].as_f64().unwrap_or(f64::NAN));
+                    look.push(m["timing_ms"]["first_look"].as_f64().unwrap_or(f64::NAN));
+                }
+                if m["type"] == "error" {
+                    panic!("the server: {m}");
+                }
+            }
             let Message::Binary(b) = msg else { continue };
             let w = words(&b);
             if w[1] != generation {
@@ -143,6 +154,8 @@ async fn main() {
         "first_image_ms_median": median(first.clone()),
         "first_full_image_ms_median": median(full.clone()),
         "refinements_per_second_median": median(rates.clone()),
+        "scene_load_ms_median": median(build.clone()),
+        "first_look_render_ms_median": median(look.clone()),
         "first_image_ms": first,
         "first_full_image_ms": full,
         "refinements_per_second": rates,

@@ -199,6 +199,35 @@ impl ViewParams {
         Ok(t.to_rfc3339())
     }
 
+    /// The camera's position on its orbit around the scene file's `[camera] look_at`.
+    pub fn camera_position(&self, table: &Table) -> [f64; 3] {
+        let look_at: Vec<f64> = table
+            .get("camera")
+            .and_then(|c| c.get("look_at"))
+            .and_then(Value::as_array)
+            .map(|a| a.iter().filter_map(as_f64).collect())
+            .filter(|v: &Vec<f64>| v.len() == 3)
+            .unwrap_or_else(|| vec![0.0; 3]);
+        let (az, el) = (
+            self.camera.azimuth_deg.to_radians(),
+            self.camera.elevation_deg.to_radians(),
+        );
+        let r = self.camera.distance;
+        [
+            look_at[0] + r * el.cos() * az.sin(),
+            look_at[1] + r * el.sin(),
+            look_at[2] + r * el.cos() * az.cos(),
+        ]
+    }
+
+    /// Whether `other` differs from these parameters in the camera only.
+    pub fn same_but_camera(&self, other: &ViewParams) -> bool {
+        ViewParams {
+            camera: other.camera,
+            ..self.clone()
+        } == *other
+    }
+
     /// The scene file `table` with these parameters written in: the sun by place and time,
     /// the sky, the orientation, the camera, the environment; without `[animation]` (the
     /// view is one frame).
@@ -223,24 +252,8 @@ impl ViewParams {
         let scene = section(&mut out, "scene");
         scene.remove("north_deg");
         scene.insert("orientation_deg".into(), Value::Float(self.orientation_deg));
-        let camera = section(&mut out, "camera");
-        let look_at: Vec<f64> = camera
-            .get("look_at")
-            .and_then(Value::as_array)
-            .map(|a| a.iter().filter_map(as_f64).collect())
-            .filter(|v: &Vec<f64>| v.len() == 3)
-            .unwrap_or_else(|| vec![0.0; 3]);
-        let (az, el) = (
-            self.camera.azimuth_deg.to_radians(),
-            self.camera.elevation_deg.to_radians(),
-        );
-        let r = self.camera.distance;
-        let position = [
-            look_at[0] + r * el.cos() * az.sin(),
-            look_at[1] + r * el.sin(),
-            look_at[2] + r * el.cos() * az.cos(),
-        ];
-        camera.insert(
+        let position = self.camera_position(table);
+        section(&mut out, "camera").insert(
             "position".into(),
             Value::Array(position.iter().map(|&v| Value::Float(v)).collect()),
         );

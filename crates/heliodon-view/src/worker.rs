@@ -76,6 +76,10 @@ struct Accumulation {
     preview_sent: bool,
     hud_sent: bool,
     started: Instant,
+    /// How long loading the view's scene took (meshes, BVH, sky), ms.
+    build_ms: f64,
+    /// How long the quick first look took to render, ms.
+    preview_ms: f64,
 }
 
 impl Accumulation {
@@ -135,8 +139,18 @@ pub fn run(
                         Err(TryRecvError::Disconnected) => return,
                     }
                 }
-                current = None;
-                match start(&source, newest.0, newest.1) {
+                // An orbit keeps the loaded scene and its lights; anything else loads anew.
+                let moved = match current.take() {
+                    Some(acc) if acc.params.same_but_camera(&newest.1) => {
+                        Some(orbit(&source, acc, newest.0, newest.1.clone()))
+                    }
+                    _ => None,
+                };
+                let started = match moved {
+                    Some(Ok(acc)) => Ok(acc),
+                    _ => start(&source, newest.0, newest.1),
+                };
+                match started {
                     Ok(acc) => current = Some(acc),
                     Err(e) => say(
                         json!({"type": "error", "generation": newest.0, "message": e.to_string()}),
@@ -170,10 +184,22 @@ pub fn run(
         }
         if acc.spp >= 1 && !acc.hud_sent {
             acc.hud_sent = true;
-            let mut value = hud(&acc.params);
-            value["generation"] = json!(acc.generation);
-            value["first_full_pass_ms"] = json!(acc.started.elapsed().as_secs_f64() * 1e3);
-            say(value);
+            // Where the time to the first images goes (the benchmark reports it).
+            let timing = json!({
+                "scene": acc.build_ms,
+                "first_look": acc.preview_ms,
+                "to_first_full_pass": acc.started.elapsed().as_secs_f64() * 1e3,
+            });
+            // The sky model's illuminance integral takes a while: off the render thread.
+            let (params, generation, texts) = (acc.params.clone(), acc.generation, texts.clone());
+            let _ = std::thread::Builder::new()
+                .name("heliodon-view-hud".into())
+                .spawn(move || {
+                    let mut value = hud(&params);
+                    value["generation"] = json!(generation);
+                    value["timing_ms"] = timing;
+                    let _ = texts.try_send(value.to_string());
+                });
         }
     }
 }
@@ -201,7 +227,33 @@ fn start(source: &Source, generation: u32, params: ViewParams) -> Result<Accumul
         preview_sent: false,
         hud_sent: false,
         started,
+        build_ms: started.elapsed().as_secs_f64() * 1e3,
+        preview_ms: 0.0,
     })
+}
+
+/// The same scene seen from another point of its orbit: the camera moved, the
+/// accumulation started again.
+fn orbit(
+    source: &Source,
+    mut acc: Accumulation,
+    generation: u32,
+    params: ViewParams,
+) -> Result<Accumulation> {
+    let started = Instant::now();
+    let p = params.camera_position(&source.table);
+    acc.scene
+        .move_camera([p[0] as f32, p[1] as f32, p[2] as f32])?;
+    acc.table = params.apply(&source.table)?;
+    acc.params = params;
+    acc.generation = generation;
+    acc.sum.fill(0.0);
+    acc.spp = 0;
+    acc.preview_sent = false;
+    acc.hud_sent = false;
+    acc.started = started;
+    acc.build_ms = started.elapsed().as_secs_f64() * 1e3;
+    Ok(acc)
 }
 
 /// Side of the first pass's pixels in full-resolution pixels: the first image comes at a
@@ -216,7 +268,9 @@ fn step(acc: &mut Accumulation) -> Result<Vec<u8>> {
         let mut quick = acc.settings;
         quick.width = (quick.width / PREVIEW_DIVISOR).max(1);
         quick.height = (quick.height / PREVIEW_DIVISOR).max(1);
+        let t = Instant::now();
         let image = acc.scene.render_pass(&quick)?;
+        acc.preview_ms = t.elapsed().as_secs_f64() * 1e3;
         return Ok(encode_frame(&image, acc.generation, 0, true));
     }
     let mut pass = acc.settings;

@@ -391,3 +391,31 @@ async fn saved_scenes_reproduce_the_view() {
         "the input stays"
     );
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_orbit_moves_the_camera_and_restarts_accumulation() {
+    let run = start().await;
+    let mut ws = connect(&run, Some(&origin(&run)), &run.token).await.unwrap();
+    let hello = next_text(&mut ws).await.unwrap();
+    let mut params = hello["params"].clone();
+    send_text(&mut ws, view(1, &params)).await;
+    next_frame(&mut ws).await;
+    let (_, front) = next_frame(&mut ws).await;
+    // A quarter turn around the ball: the same lights, another picture.
+    let azimuth = params["camera"]["azimuth_deg"].as_f64().unwrap();
+    params["camera"]["azimuth_deg"] = serde_json::json!(azimuth + 90.0);
+    send_text(&mut ws, view(2, &params)).await;
+    let (words, side) = loop {
+        let (words, bytes) = next_frame(&mut ws).await;
+        if words[1] == 2 && words[5] == 0 {
+            break (words, bytes);
+        }
+    };
+    assert!(words[4] <= 2, "accumulation restarted: {} spp", words[4]);
+    let differing = front[32..]
+        .chunks_exact(4)
+        .zip(side[32..].chunks_exact(4))
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(differing > 16 * 12 / 4, "{differing} pixels changed");
+}

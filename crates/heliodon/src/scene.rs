@@ -367,6 +367,28 @@ impl Scene {
         })
     }
 
+    /// Moves the camera to `position` (scene units), still looking at `[camera] look_at`,
+    /// for every render after: an orbiting viewer moves the camera without loading the
+    /// scene or building its lights again (`heliodon view`).
+    pub fn move_camera(&mut self, position: [f32; 3]) -> Result<()> {
+        let c = &self.desc.camera;
+        let f = &self.desc.film;
+        let camera = heliodon_render::camera::Camera::look_at(
+            glam::Vec3A::from(position),
+            glam::Vec3A::from(c.look_at),
+            glam::Vec3A::from(c.up),
+            c.fov_deg,
+            f.width as f32 / f.height as f32,
+        )
+        .map_err(|e| input(format!("camera.position: {e}")))?;
+        self.render_scene
+            .get_mut()
+            .map_err(|_| crate::error::Error::Failed("a previous render panicked".into()))?
+            .camera = camera;
+        self.desc.camera.position = position;
+        Ok(())
+    }
+
     /// Renders `settings` under the lights the scene holds now (frame 0's, built when the
     /// scene was loaded, or those of the last [`Scene::render_with`]) without building them
     /// again: one pass of a progressive render, which the caller accumulates over passes

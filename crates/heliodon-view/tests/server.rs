@@ -395,7 +395,9 @@ async fn saved_scenes_reproduce_the_view() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_orbit_moves_the_camera_and_restarts_accumulation() {
     let run = start().await;
-    let mut ws = connect(&run, Some(&origin(&run)), &run.token).await.unwrap();
+    let mut ws = connect(&run, Some(&origin(&run)), &run.token)
+        .await
+        .unwrap();
     let hello = next_text(&mut ws).await.unwrap();
     let mut params = hello["params"].clone();
     send_text(&mut ws, view(1, &params)).await;

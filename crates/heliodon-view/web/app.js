@@ -97,18 +97,23 @@ function send(message) {
   if (socket.readyState === WebSocket.OPEN) socket.send(JSON.stringify(message));
 }
 
-// Several changes within one animation frame become one view.
+// Changes coalesce into at most one view per 25 ms, well inside the server's message rate
+// (60 a second after a burst) however fast the display refreshes.
+const VIEW_INTERVAL_MS = 25;
 let pending = false;
+let lastSent = 0;
 function changed() {
   readControls();
   if (pending) return;
   pending = true;
-  requestAnimationFrame(() => {
+  const wait = Math.max(0, lastSent + VIEW_INTERVAL_MS - performance.now());
+  setTimeout(() => {
     pending = false;
+    lastSent = performance.now();
     state.generation++;
     $("hud-spp").textContent = "0";
     send({ type: "view", generation: state.generation, params: state.params });
-  });
+  }, wait);
 }
 
 function readControls() {

@@ -9,8 +9,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-# AMS Glossary of Meteorology, "twilight" / "civil twilight": about 2–3.5 lx on a horizontal
-# surface at the end of civil twilight (sun at −6°) under a clear sky.
+# AMS Glossary of Meteorology, "civil twilight": during a clear evening's civil twilight the
+# horizontal illuminance falls from about 585–410 lx (astronomical sunset, the sun's unrefracted
+# centre at 0°) to about 3.5–2 lx (−6°).
+AMS_SUNSET_LUX = (410.0, 585.0)
 AMS_CIVIL_END_LUX = (2.0, 3.5)
 
 
@@ -62,14 +64,19 @@ def kider_scan_plot(path, points):
     plt.close(fig)
 
 
-def twilight_plot(path, elevs, ghi, zen, sp):
+def twilight_plot(path, elevs, ghi, zen, sp, low_sun=None):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     ax = axes[0]
     ax.semilogy(elevs, ghi, "C0-", label="heliodon atmosphere")
+    if low_sun:
+        e = [float(k) for k in low_sun]
+        ax.semilogy(e, [v["disort_lux"] for v in low_sun.values()], "C1x", ms=6,
+                    label="pseudo-spherical DISORT, same inputs (sea level)")
     ax.fill_between(sp["sun_elevation_deg"], sp["E_p25_lux"], sp["E_p75_lux"], color="k",
                     alpha=0.2, label="Spitschan 2016 rural, quartiles")
     ax.semilogy(sp["sun_elevation_deg"], sp["E_median_lux"], "ko", ms=4, label="median")
-    ax.plot([-6, -6], AMS_CIVIL_END_LUX, "r-", lw=4, label="AMS Glossary, end of civil twilight")
+    ax.plot([-6, -6], AMS_CIVIL_END_LUX, "r-", lw=4, label="AMS Glossary, clear sky (0°, −6°)")
+    ax.plot([0, 0], AMS_SUNSET_LUX, "r-", lw=4)
     ax.set_xlim(10, -18)
     ax.set_xlabel("sun elevation (°)")
     ax.set_ylabel("horizontal illuminance (lx)")
@@ -106,7 +113,7 @@ def write_doc(doc, rows, res, kp, models, twilight, disort_results, extra):
     img.mkdir(parents=True, exist_ok=True)
     kider_plot(img / "kider-ratio.png", kp, models)
     kider_scan_plot(img / "kider-scans.png", kp)
-    twilight_plot(img / "twilight.png", *twilight)
+    twilight_plot(img / "twilight.png", *twilight, res.get("low_sun_disort"))
     disort_plot(img / "disort.png", disort_results)
     s = res["speed"]
     lines = [
@@ -132,8 +139,11 @@ def write_doc(doc, rows, res, kp, models, twilight, disort_results, extra):
         "## Measured skies (Kider et al. 2014)",
         "",
         "Cornell, 2013-05-27, 09:30–12:45 EDT, 14 clear scans of 80 directions (sample 0 left "
-        "out); AERONET τ₅₅₀ = 0.095, α = 1.05, ozone 330 DU; ground albedo 0.2, observer at "
-        "250 m. The sun's elevation is SPA's (pvlib) at mid-scan; its azimuth in each scan's "
+        "out); AERONET τ₅₅₀ = 0.095, α = 1.05, ozone 330 DU; observer at 250 m; the ground is "
+        "grass, the spectral albedo of Feister & Grewe 1995 (0.02–0.03 in the blue, 0.09 at "
+        "550 nm, 0.58 beyond 750 nm) that Bruneton 2017 gives the same measurements "
+        "(`AtmosphereConfig::ground_albedo_spectrum`; the analytic models get its ȳ-weighted "
+        "0.067; before, a guessed grey 0.2). The sun's elevation is SPA's (pvlib) at mid-scan; its azimuth in each scan's "
         "own frame is the axis of mirror symmetry of the measured sky (the scanner's origin "
         "drifts). Luminance 360–720 nm as the reduction of the data. The aureole is 10–25° from "
         "the sun, the sky body more than 25°.",
@@ -142,11 +152,14 @@ def write_doc(doc, rows, res, kp, models, twilight, disort_results, extra):
         "",
         "![three scans](images/validation/kider-scans.png)",
         "",
-        "With the similarity multiple scattering the Cornette–Shanks default (g = 0.8) gets the "
-        "sky body right (11.5 % RMS, +1.0 %) but is 1.46× too bright in the aureole and too "
-        "blue (0.020); the continental type's Mie phase function (less forward) brings the "
-        "aureole to 1.17 and the chromaticity to 0.010 but the body to +14 %, mostly the 12° "
-        "ring (×1.2): one phase function does not fit both with this day's aerosol inputs.",
+        "Bruneton 2017's Cornette–Shanks aerosol (g = 0.8, ω = 0.9; heliodon's default before) "
+        "is 1.4× too bright in the aureole and too blue whatever the ground; OPAC's continental "
+        "average (Mie, less forward, ω = 0.84, now the default) gets the aureole, the body and "
+        "the colour together once the ground is grass. The ground lights the sky near the "
+        "horizon most: with a grey 0.2 the continental body was +14 % (mostly the 12° ring, "
+        "×1.2), with a grey 0.1 +4 %, with a grey 0.067 +1 % but still too blue near the "
+        "horizon (chromaticity 0.0121, y 0.012 low at 12°), with the grass spectrum +0.7 % and "
+        "0.0083 (Bruneton's aerosol on the same ground: the table at the end).",
         "",
     ]
     for k, v in res["kider_models"].items():
@@ -185,12 +198,41 @@ def write_doc(doc, rows, res, kp, models, twilight, disort_results, extra):
         "sky; single Rayleigh scattering alone was already 3.2× the measured median at −6°. "
         "With the US Standard Atmosphere 1976 density (same column, same optical depths) the "
         "ratio is flat, ×1.7–2.2 from +4° to −8°, and −6° is within the AMS Glossary's "
-        "clear-sky range. The rest is not a twilight effect (it is there at +4°): the medians "
-        "mix nine sessions of uncontrolled weather (morning and evening medians differ by 35 % "
-        "at 0°), and the site's aerosol is not known. Not modelled: refraction (it would "
-        "brighten the sky near 0°), water vapour and O₂ bands.",
+        "clear-sky range.",
+        "",
+        "What is left (×1.7–2.2) is not in the radiative transfer. Pseudo-spherical DISORT "
+        "(16 streams, the direct beam through spherical shells) with the same inputs gives the "
+        "same global illuminance from +30° down to +0.5° (crosses in the plot, ratios in the "
+        "target table): heliodon is 0–10 % above it, and +4° is already 1.8× the measured median "
+        "in DISORT too. Terms changed one at a time (ratios to the median at 0°, −2°, −4°, "
+        "−6°, table below): the aerosol barely matters, nor does the ground or the multiple "
+        "scattering's treatment; ozone's Chappuis band is what keeps twilight as dark as it is "
+        "(Iqbal's k_o at 600 nm is about 10 % below modern cross-sections, worth a few per cent "
+        "at most); the sky below 6° elevation (a tree line on the site's horizon) holds "
+        + ", ".join(f"{100*v:.0f} % at {float(k):.0f}°" for k, v in
+                    res.get("twilight_terms", {}).get("below_6deg_share", {}).items())
+        + " "
+        "of the diffuse light. Refraction is not modelled and would brighten, not darken. So a "
+        "clear Rayleigh sky through the 1976 standard atmosphere is about twice as bright as "
+        "these medians at every elevation from +4° to −8°; the AMS Glossary's clear-sky sunset "
+        "figure (410–585 lx) is as low as the measurement, and at −6° heliodon is inside the "
+        "AMS range. The medians mix nine sessions of uncontrolled weather (morning and evening "
+        "differ by 35 % at 0°), the site's aerosol and cloud are not known, and a cosine "
+        "diffuser's fall-off at grazing incidence (most of the light at low sun comes from "
+        "near the horizon) would lower a measurement: none of these is modelled, and the "
+        "target is not met by a physical change.",
         "",
         "![twilight](images/validation/twilight.png)",
+        "",
+        *(["| change | 0° | −2° | −4° | −6° |", "| --- | --- | --- | --- | --- |"]
+          + [f"| {k} | " + " | ".join(f"×{r:.2f}" for r in v) + " |"
+             for k, v in res.get("twilight_terms", {}).get("ratios", {}).items()] + [""]),
+        "Global horizontal illuminance against pseudo-spherical DISORT (sea level, same inputs):",
+        "",
+        "| sun elevation | heliodon (lx) | DISORT (lx) | ratio |",
+        "| --- | --- | --- | --- |",
+        *[f"| {float(e):g}° | {v['model_lux']:.4g} | {v['disort_lux']:.4g} | {v['ratio']:.3f} |"
+          for e, v in res.get("low_sun_disort", {}).items()],
         "",
         "| sun elevation | heliodon (lx) | measured median (lx) | ratio |",
         "| --- | --- | --- | --- |",
@@ -213,17 +255,37 @@ def write_doc(doc, rows, res, kp, models, twilight, disort_results, extra):
     for e, v in res["spectrl2"].items():
         lines.append(f"| {float(e):.0f}° | {v['model_lux']:.0f} | {v['spectrl2_lux']:.0f} | "
                      f"{v['ratio']:.3f} |")
-    default = doc.parent.parent / "bench" / "validation" / "out" / "results_default.json"
-    if extra and default.exists():
-        import json
-        d = json.load(open(default))
+    spectral = res.get("spectrl2_spectral", {})
+    if spectral:
         lines += [
             "",
-            "## The default aerosol (Cornette–Shanks, g = 0.8, ω = 0.9) in the same checks",
+            "Spectrally, the direct-beam transmittance beyond 680 nm (water vapour 690–800 nm, "
+            "O₂ A band 760 nm, both Leckner's band model with Iqbal's coefficients on heliodon's "
+            "side, SPECTRL2's own on the other) and the 700–830 nm direct normal irradiance:",
             "",
-            "From `validate.py` without `--extra` (`out/results_default.json`):",
+            "| sun | " + " | ".join(f"{w:.0f}" for w in spectral[next(iter(spectral))]["wavelength_nm"]
+                                  if w >= 680) + " | 700–830 nm (W/m²) |",
+            "| --- |" + " --- |" * (sum(1 for w in spectral[next(iter(spectral))]["wavelength_nm"]
+                                       if w >= 680) + 1),
+        ]
+        for e, v in spectral.items():
+            cells = [f"{m:.3f}/{r:.3f}" for w, m, r in
+                     zip(v["wavelength_nm"], v["model_t"], v["spectrl2_t"]) if w >= 680]
+            lines.append(f"| {float(e):.0f}° | " + " | ".join(cells) +
+                         f" | {v['red_model_w']:.1f}/{v['red_spectrl2_w']:.1f} |")
+        lines += ["", "(heliodon/SPECTRL2 in each cell.)"]
+    other = doc.parent.parent / "bench" / "validation" / "out" / "results_aerosol=cs.json"
+    if not extra and other.exists():
+        import json
+        d = json.load(open(other))
+        lines += [
             "",
-            "| check | default | " + " ".join(f"{k}={v}" for k, v in extra.items()) + " |",
+            "## Bruneton 2017's aerosol (Cornette–Shanks, g = 0.8, ω = 0.9; the previous default)",
+            "",
+            "From `validate.py --extra aerosol=cs --no-doc` (`out/results_aerosol=cs.json`), the "
+            "same inputs otherwise:",
+            "",
+            "| check | aerosol=cs | default (continental) |",
             "| --- | --- | --- |",
         ]
         for key, label, f in [("aureole_median_ratio", "Kider aureole median", "{:.3f}"),

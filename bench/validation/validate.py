@@ -6,7 +6,8 @@ References, all with the same inputs as heliodon:
   * measured twilight illuminance, Spitschan et al. 2016 (rural site), and the AMS Glossary;
   * the Hosek-Wilkie authors' reference code outputs (992 directions), against heliodon's port;
   * DISORT (disortpp, 32 streams, plane-parallel) with heliodon's own optical depths, single-
-    scattering albedo and phase functions;
+    scattering albedo and phase functions; and pseudo-spherical DISORT (16 streams, fluxes) for
+    the global horizontal illuminance with the sun low, +30° to +0.5°;
   * SPECTRL2 (pvlib.spectrum.spectrl2) for the direct normal illuminance.
 
 heliodon's side is the example `validation_eval` of heliodon-sky (built in release). The script
@@ -34,8 +35,19 @@ ROOT = HERE.parent.parent
 DATA = HERE / "data"
 WL = np.arange(360.0, 831.0, 10.0)
 
-# Kider day: AERONET Egbert level 1.5 (as Bruneton 2017), LICENSES.txt / data/README.md.
-KIDER_ATM = dict(tau550=0.095, alpha=1.05, ozone_du=330, albedo=0.2, altitude_m=250)
+# Ground: the grass spectral albedo of Feister & Grewe 1995 (Photochem. Photobiol. 62, 736),
+# 360–800 nm every 10 nm, the ground Bruneton 2017 gives the same measurements (his
+# clear-sky-models, atmosphere/atmosphere.cc); held at its 800 nm value up to 830 nm.
+GRASS_ALBEDO_360_800 = [
+    0.018, 0.019, 0.019, 0.020, 0.022, 0.024, 0.027, 0.029, 0.030, 0.031, 0.032, 0.032, 0.032,
+    0.033, 0.035, 0.040, 0.055, 0.073, 0.084, 0.089, 0.089, 0.079, 0.069, 0.063, 0.061, 0.057,
+    0.052, 0.051, 0.048, 0.042, 0.039, 0.035, 0.035, 0.043, 0.087, 0.156, 0.234, 0.334, 0.437,
+    0.513, 0.553, 0.571, 0.579, 0.581, 0.587]
+GRASS = ":".join(f"{a:g}" for a in GRASS_ALBEDO_360_800 + [GRASS_ALBEDO_360_800[-1]] * 3)
+# Kider day: AERONET Egbert level 1.5 (as Bruneton 2017), LICENSES.txt / data/README.md; the
+# grey `albedo` (0.067, the grass weighted by ȳ) is what the analytic models get.
+KIDER_ATM = dict(tau550=0.095, alpha=1.05, ozone_du=330, albedo=0.067, albedo_spectrum=GRASS,
+                 altitude_m=250)
 # Spitschan rural site: Cherry Springs, about 700 m; aerosol not measured: a clear rural sky.
 TWILIGHT_ATM = dict(tau550=0.08, alpha=1.3, ozone_du=330, albedo=0.15, altitude_m=700)
 
@@ -186,6 +198,35 @@ def twilight(h, extra):
     return elevations, np.array(ghi), np.array(zen)
 
 
+def twilight_terms(h, extra):
+    """Ratio to the Spitschan median at 0, −2, −4, −6° with one term changed at a time, and
+    the share of the diffuse illuminance from below 6° elevation (a tree line)."""
+    sp = load_spitschan()
+    elevations = (0.0, -2.0, -4.0, -6.0)
+    meas = [float(sp["E_median_lux"][sp["sun_elevation_deg"] == e][0]) for e in elevations]
+    variants = [("as configured", {}), ("no aerosol", dict(tau550=0.0)),
+                ("τ₅₅₀ = 0.3", dict(tau550=0.3)), ("isotropic multiple scattering", dict(ms="isotropic")),
+                ("ground albedo 0", dict(albedo=0.0)), ("no ozone", dict(ozone_du=0.0))]
+    out = {}
+    for label, change in variants:
+        h.atm(dict(extra, **change), **TWILIGHT_ATM)
+        ratios = []
+        for e, m in zip(elevations, meas):
+            h.sun(e, 270.0)
+            ratios.append(h.irr()[2] / m)
+        out[label] = ratios
+    h.atm(extra, **TWILIGHT_ATM)
+    el = np.arange(0.25, 90, 0.5)
+    az = np.arange(2.5, 360, 5.0)
+    low = {}
+    for e in (0.0, -4.0):
+        h.sun(e, 0.0)
+        lum = np.array([[h.dir(v, a)[0] for a in az] for v in el])
+        de = lum * (np.sin(np.radians(el)) * np.cos(np.radians(el)))[:, None]
+        low[str(e)] = float(de[el < 6].sum() / de.sum())
+    return dict(ratios=out, below_6deg_share=low)
+
+
 # ---------------------------------------------------------------------------- SPECTRL2
 def cie_y():
     a = np.genfromtxt(DATA / "cie1931_2deg_cmf_1nm.csv", delimiter=",", skip_header=0)
@@ -265,29 +306,12 @@ def us76_relative_density(z_m):
 
 
 def disort_sky(tau_r, tau_m, tau_o, ssa_m, aerosol_moments, albedo, sun_elev, view_elevs,
-               view_rel_az, h_r=8434.5, h_m=1200.0, nstr=32, nmom=128):
-    """Radiance per unit normal solar irradiance (sr⁻¹) at the ground, plane-parallel, 60
-    layers to 100 km with heliodon's profiles (exponential air and aerosol, ozone tent)."""
+               view_rel_az, nstr=32, nmom=128):
+    """Radiance per unit normal solar irradiance (sr⁻¹) at the ground, plane-parallel, on the
+    layers of disort_layers (heliodon's profiles)."""
     import disortpp as d
-    z = np.concatenate([np.linspace(0, 3, 7), [4, 5, 6.5, 8], np.linspace(10, 40, 11), [50, 60, 75, 100]])
-    z = z * 1000.0
-    top, bot = z[1:][::-1], z[:-1][::-1]  # layers from the top
-    def col_exp(hs):
-        return hs * (np.exp(-bot / hs) - np.exp(-top / hs))
-    def tent(x):
-        return np.clip(np.minimum((x - 10e3) / 15e3, (40e3 - x) / 15e3), 0, None)
-    zz = np.linspace(0, 100e3, 200001)
-    cum = np.concatenate([[0], np.cumsum(0.5 * (tent(zz[1:]) + tent(zz[:-1])) * np.diff(zz))])
-    col_o = np.interp(top, zz, cum) - np.interp(bot, zz, cum)
-    # Air: heliodon's default US Standard Atmosphere 1976 profile (rayleigh.rs).
-    zr = np.linspace(0, 100e3, 100001)
-    air = us76_relative_density(zr)
-    cum_r = np.concatenate([[0], np.cumsum(0.5 * (air[1:] + air[:-1]) * np.diff(zr))])
-    fr = (np.interp(top, zr, cum_r) - np.interp(bot, zr, cum_r)) / cum_r[-1]
-    fm = col_exp(h_m) / (h_m * (1 - math.exp(-100e3 / h_m)))
-    fo = col_o / 15e3
-    dr, dm, do = tau_r * fr, tau_m * fm, tau_o * fo
-    nl = len(top)
+    _, dr, dm, do = disort_layers(tau_r, tau_m, tau_o)
+    nl = len(dr)
     cfg = d.DisortConfig(nl, nstr, nmom)
     cfg.flags.use_lambertian_surface = True
     cfg.flags.use_user_mu = True
@@ -335,6 +359,105 @@ def disort_sky(tau_r, tau_m, tau_o, ssa_m, aerosol_moments, albedo, sun_elev, vi
     return out
 
 
+def disort_layers(tau_r, tau_m, tau_o, h_m=1200.0):
+    """Heliodon's profiles on 25 layers to 100 km, listed from the top: level altitudes (m,
+    top first) and the layer optical depths of air (US76), aerosol (exponential) and ozone
+    (tent) for the vertical optical depths given."""
+    z = np.concatenate([np.linspace(0, 3, 7), [4, 5, 6.5, 8], np.linspace(10, 40, 11), [50, 60, 75, 100]])
+    z = z * 1000.0
+    top, bot = z[1:][::-1], z[:-1][::-1]
+    def tent(x):
+        return np.clip(np.minimum((x - 10e3) / 15e3, (40e3 - x) / 15e3), 0, None)
+    zz = np.linspace(0, 100e3, 200001)
+    cum = np.concatenate([[0], np.cumsum(0.5 * (tent(zz[1:]) + tent(zz[:-1])) * np.diff(zz))])
+    fo = (np.interp(top, zz, cum) - np.interp(bot, zz, cum)) / 15e3
+    zr = np.linspace(0, 100e3, 100001)
+    air = us76_relative_density(zr)
+    cum_r = np.concatenate([[0], np.cumsum(0.5 * (air[1:] + air[:-1]) * np.diff(zr))])
+    fr = (np.interp(top, zr, cum_r) - np.interp(bot, zr, cum_r)) / cum_r[-1]
+    fm = h_m * (np.exp(-bot / h_m) - np.exp(-top / h_m)) / (h_m * (1 - math.exp(-100e3 / h_m)))
+    return np.concatenate([[top[0]], bot]), tau_r * fr, tau_m * fm, tau_o * fo
+
+
+def disort_flux_pseudo_spherical(tau_r, tau_m, tau_o, ssa_m, aerosol_moments, albedo, sun_elev,
+                                 nstr=16, nmom=64, radius_km=6360.0):
+    """(direct, diffuse) downward flux at the ground per unit normal solar irradiance,
+    pseudo-spherical DISORT (the direct beam through the spherical shells, Dahlback &
+    Stamnes 1991), same layers as disort_sky."""
+    import disortpp as d
+    levels, dr, dm, do = disort_layers(tau_r, tau_m, tau_o)
+    nl = len(dr)
+    cfg = d.DisortConfig(nl, nstr, nmom)
+    cfg.flags.use_lambertian_surface = True
+    cfg.flags.use_user_tau = True
+    cfg.flags.comp_only_fluxes = True
+    cfg.flags.use_spherical_beam = True
+    cfg.num_user_tau = 1
+    cfg.bottom_radius = radius_km
+    cfg.level_altitudes = list(levels / 1000.0)
+    cfg.allocate()
+    cfg.bottom_radius = radius_km
+    cfg.level_altitudes = list(levels / 1000.0)
+    ray = np.zeros(nmom + 1)
+    ray[0], ray[2] = 1.0, 0.1
+    dtau, ssa, mom = [], [], []
+    for k in range(nl):
+        scat_r, scat_m = dr[k], ssa_m * dm[k]
+        ext = dr[k] + dm[k] + do[k]
+        dtau.append(ext)
+        ssa.append((scat_r + scat_m) / ext)
+        mom.append(list((scat_r * ray + scat_m * aerosol_moments[: nmom + 1]) /
+                        max(scat_r + scat_m, 1e-30)))
+    cfg.delta_tau = dtau
+    cfg.single_scat_albedo = ssa
+    cfg.phase_function_moments = mom
+    cfg.tau_user = [float(np.sum(dtau))]
+    cfg.bc.direct_beam_flux = 1.0
+    cfg.bc.direct_beam_mu = math.sin(math.radians(sun_elev))
+    cfg.bc.direct_beam_phi = 0.0
+    cfg.bc.surface_albedo = albedo
+    cfg.bc.isotropic_flux_top = 0.0
+    cfg.bc.temperature_bottom = 0.0
+    cfg.bc.temperature_top = 0.0
+    res = d.DisortSolver().solve(cfg)
+    return float(np.asarray(res.flux_direct_beam)[0]), float(np.asarray(res.flux_down)[0])
+
+
+def aerosol_moments_of(h, nmom):
+    phase = h.ask("phase")  # aerosol phase: "cs g" or "dhg w g1 g2"
+    ssa = float(phase[0])
+    if phase[1] == "cs":
+        aer_phase = cornette_shanks(float(phase[2]))
+    else:
+        w, g1, g2 = (float(v) for v in phase[2:5])
+        hg = lambda mu, g: (1 - g * g) / (1 + g * g - 2 * g * mu) ** 1.5
+        aer_phase = lambda mu: w * hg(mu, g1) + (1 - w) * hg(mu, g2)
+    return ssa, legendre_moments(aer_phase, nmom)
+
+
+def low_sun_compare(h, extra, elevations=(30.0, 10.0, 6.0, 4.0, 2.0, 1.0, 0.5)):
+    """heliodon's global horizontal illuminance against pseudo-spherical DISORT with the
+    twilight site's atmosphere (at sea level: DISORT's ground is the bottom layer)."""
+    cfg = dict(TWILIGHT_ATM, altitude_m=0)
+    h.atm(extra, **cfg)
+    tau = h.vec("tau").reshape(3, 48)
+    etr = h.vec("etr")
+    ssa, moments = aerosol_moments_of(h, 64)
+    lw, ybar = cie_y()
+    ybar_grid = np.interp(WL, lw, ybar)
+    out = {}
+    for e in elevations:
+        h.sun(e, 180.0)
+        model = h.irr()[2]
+        flux = np.array([disort_flux_pseudo_spherical(tau[0][k], tau[1][k], tau[2][k], ssa,
+                                                      moments, cfg["albedo"], e)
+                         for k in range(48)])
+        # 683 Σ E ȳ Δλ on the 10 nm grid, as heliodon's own illuminance.
+        ref = 683.0 * 10.0 * float(np.sum(flux.sum(axis=1) * etr * ybar_grid))
+        out[str(e)] = dict(model_lux=model, disort_lux=ref, ratio=model / ref)
+    return out
+
+
 def disort_compare(h, tau550, extra, sun_elevs=(30.0, 60.0)):
     """RMS of heliodon/DISORT − 1 over the luminance of 8 elevations × 9 azimuths (view
     elevation ≥ 10°, where the plane-parallel DISORT and heliodon's sphere agree), for heliodon's
@@ -343,15 +466,7 @@ def disort_compare(h, tau550, extra, sun_elevs=(30.0, 60.0)):
     h.atm(extra, **cfg)
     tau = h.vec("tau").reshape(3, 48)
     etr = h.vec("etr")
-    phase = h.ask("phase")  # aerosol phase: "cs g" or "table mu p ..."
-    ssa = float(phase[0])
-    if phase[1] == "cs":
-        aer_phase = cornette_shanks(float(phase[2]))
-    else:
-        w, g1, g2 = (float(v) for v in phase[2:5])
-        hg = lambda mu, g: (1 - g * g) / (1 + g * g - 2 * g * mu) ** 1.5
-        aer_phase = lambda mu: w * hg(mu, g1) + (1 - w) * hg(mu, g2)
-    moments = legendre_moments(aer_phase, 128)
+    ssa, moments = aerosol_moments_of(h, 128)
     elevs = [10, 20, 30, 40, 50, 60, 70, 85]
     azs = [0, 15, 30, 45, 70, 90, 120, 150, 180]
     lw, ybar = cie_y()
@@ -482,20 +597,44 @@ def main():
         worst.append(f"{e:.0f}°: ×{model/meas:.2f}")
     rows.append(fmt_target("Twilight illuminance / Spitschan median (0, −2, −4, −6°)",
                            ", ".join(worst), "within 1.5×", ok))
+    if not args.quick:
+        res["twilight_terms"] = twilight_terms(h, extra)
+    low = low_sun_compare(h, extra)
+    res["low_sun_disort"] = low
+    worst_low = max(abs(v["ratio"] - 1) for v in low.values())
+    rows.append(fmt_target("Low-sun global illuminance vs pseudo-spherical DISORT, +30° to +0.5° (worst)",
+                           ", ".join(f"{float(e):g}°: ×{v['ratio']:.3f}" for e, v in low.items()),
+                           "(RT check, no issue target)", worst_low <= 0.15))
 
     # SPECTRL2.
     h.atm(extra, tau550=0.1, alpha=1.3, ozone_du=300, albedo=0.2, altitude_m=0)
     etr = h.vec("etr")
     res["spectrl2"] = {}
+    res["spectrl2_spectral"] = {}
     worst = 0.0
+    red = WL >= 700
     for e in (15.0, 20.0, 30.0, 45.0, 60.0, 80.0):
         h.sun(e, 180.0)
         dni_lux = h.irr()[0]
-        ref, _ = spectrl2_dni_lux(e, 0.1, 1.3, 300, 1.42, etr)
+        ref, t_ref = spectrl2_dni_lux(e, 0.1, 1.3, 300, 1.42, etr)
+        t_model = h.vec("sunt")
         res["spectrl2"][str(e)] = dict(model_lux=dni_lux, spectrl2_lux=ref, ratio=dni_lux / ref)
+        # Spectrally: the direct-beam transmittance per grid wavelength, and the 700–830 nm
+        # direct normal irradiance (W·m⁻², 10 nm rectangles on the grid) of both.
+        res["spectrl2_spectral"][str(e)] = dict(
+            wavelength_nm=WL.tolist(), model_t=t_model.tolist(), spectrl2_t=t_ref.tolist(),
+            red_model_w=float(10.0 * np.sum((etr * t_model)[red])),
+            red_spectrl2_w=float(10.0 * np.sum((etr * t_ref)[red])))
         worst = max(worst, abs(dni_lux / ref - 1))
     rows.append(fmt_target("Direct normal illuminance vs SPECTRL2, sun ≥ 15° (worst)",
                            f"{100*worst:.1f} %", "≤ 3 %", worst <= 0.03))
+    red_ratios = [v["red_model_w"] / v["red_spectrl2_w"] for v in res["spectrl2_spectral"].values()]
+    band_worst = max(abs(m / r - 1) for v in res["spectrl2_spectral"].values()
+                     for m, r in zip(v["model_t"], v["spectrl2_t"]))
+    rows.append(fmt_target("Direct normal irradiance 700–830 nm vs SPECTRL2, sun ≥ 15°",
+                           f"×{min(red_ratios):.3f}–{max(red_ratios):.3f}; worst 10 nm band "
+                           f"{100*band_worst:.1f} %", "(issue: right beyond 700 nm)",
+                           max(abs(r - 1) for r in red_ratios) <= 0.03))
     rows.append(f"| Table build / sky view / look-ups (this run, shared machine) | {t_build:.2f} s / "
                 f"{t_sun:.2f} s / {speed/1e6:.1f} M/s | no slower than docs/sky.md | see docs/sky.md |")
 
@@ -507,7 +646,8 @@ def main():
               f"zenith ×{v['zenith_median_ratio']:.2f}, horizon ×{v['horizon_median_ratio']:.2f}, "
               f"chroma {v['chroma_rms']:.4f}")
     (HERE / "out").mkdir(exist_ok=True)
-    json.dump(res, open(HERE / "out" / "results.json", "w"), indent=1)
+    name = "results.json" if not extra else "results_" + "_".join(f"{k}={v}" for k, v in extra.items()) + ".json"
+    json.dump(res, open(HERE / "out" / name, "w"), indent=1)
     if not args.no_doc:
         import plots
         plots.write_doc(Path(args.doc), rows, res, kp, models, (elevs, ghi, zen, sp),

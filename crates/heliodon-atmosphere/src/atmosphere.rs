@@ -38,7 +38,7 @@ impl Inner {
             planet: &self.planet,
             medium: &self.medium,
             transmittance: &self.transmittance,
-            ground_albedo: self.config.ground_albedo,
+            ground_albedo: self.config.ground_albedo_on_grid(),
             sun_radius_rad: self.config.sun_angular_radius_rad,
         }
     }
@@ -200,7 +200,7 @@ fn build_tables(
         planet,
         medium,
         transmittance: delta_transmittance.unwrap_or(&transmittance),
-        ground_albedo: config.ground_albedo,
+        ground_albedo: config.ground_albedo_on_grid(),
         sun_radius_rad: config.sun_angular_radius_rad,
     };
     let multiple_scattering = MultipleScatteringLut::build(
@@ -246,6 +246,48 @@ mod tests {
                 Err(AtmosphereError::Parameter { .. })
             ));
         }
+    }
+
+    #[test]
+    fn a_grey_albedo_spectrum_is_the_grey_albedo_and_a_green_one_greens_the_low_sky() {
+        let grey = AtmosphereConfig {
+            ground_albedo: 0.2,
+            resolution: TableResolution::coarse(),
+            ..AtmosphereConfig::default()
+        };
+        let as_spectrum = AtmosphereConfig {
+            ground_albedo_spectrum: Some([0.2; WAVELENGTH_COUNT]),
+            ..grey
+        };
+        // Green: 0.05 below 500 nm and above 600 nm, 0.35 between (index 14 = 500 nm).
+        let green = AtmosphereConfig {
+            ground_albedo_spectrum: Some(std::array::from_fn(|i| {
+                if (14..=24).contains(&i) {
+                    0.35
+                } else {
+                    0.05
+                }
+            })),
+            ..grey
+        };
+        let sun = DVec3::new(0.5, 0.5, 0.0).normalize();
+        let low = DVec3::new(-0.9, 0.1, 0.3).normalize();
+        let xyz = |c: &AtmosphereConfig| {
+            Atmosphere::new(c, None)
+                .unwrap()
+                .sky_view(sun)
+                .unwrap()
+                .xyz(low)
+        };
+        let (a, b, c) = (xyz(&grey), xyz(&as_spectrum), xyz(&green));
+        assert!((a.y / b.y - 1.0).abs() < 1e-12 && (a.x / b.x - 1.0).abs() < 1e-12);
+        let chroma_y = |v: heliodon_color::Xyz| v.y / (v.x + v.y + v.z);
+        assert!(
+            chroma_y(c) > chroma_y(a) + 1e-3,
+            "{} {}",
+            chroma_y(c),
+            chroma_y(a)
+        );
     }
 
     #[test]

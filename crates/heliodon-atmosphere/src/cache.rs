@@ -33,7 +33,7 @@ use crate::spectral::{WAVELENGTH_COUNT, WAVELENGTH_MIN_NM, WAVELENGTH_STEP_NM};
 use crate::transmittance::TransmittanceLut;
 
 /// Version of the file layout and of the table physics; bump on any change to either.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 const MAGIC: &[u8; 8] = b"HLDNATM\n";
 const HEADER_BYTES: usize = 8 + 4 + 8 + 4 * 5;
 
@@ -118,7 +118,9 @@ impl TablesCache {
             .f64(a.asymmetry)
             .bytes(format!("{:?}", a.phase).as_bytes())
             .f64(config.ozone_column_du)
+            .f64(config.precipitable_water_cm)
             .f64(config.ground_albedo)
+            .bytes(format!("{:?}", config.ground_albedo_spectrum).as_bytes())
             .f64(config.sun_angular_radius_rad)
             .usize(r.transmittance_mu)
             .usize(r.transmittance_altitude)
@@ -210,7 +212,7 @@ impl TablesCache {
             .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
             .collect();
         let (t, m) = floats.split_at(t_len);
-        let psi_max = psi_ms_bound_sr(config.ground_albedo) as f32;
+        let psi_max = psi_ms_bound_sr(&config.ground_albedo_on_grid()) as f32;
         if !t.iter().all(|v| (0.0..=1.0).contains(v)) {
             return Err(format!(
                 "{}: transmittance values out of range (expected 0..=1)",
@@ -388,7 +390,7 @@ mod tests {
         let r = &config.resolution;
         let t_len = r.transmittance_mu * r.transmittance_altitude * WAVELENGTH_COUNT;
         // Ψ_ms bound for albedo 0.3: 1/(4π × 0.001) + 0.3/π = 79.67 sr⁻¹.
-        let bound = psi_ms_bound_sr(config.ground_albedo);
+        let bound = psi_ms_bound_sr(&config.ground_albedo_on_grid());
         assert!((bound - 79.673).abs() < 1e-3, "{bound}");
         for (index, value, what) in [
             (0, 1.5, "transmittance"),

@@ -10,7 +10,9 @@
 //! | `rayleigh_scale_height_m` | m | 1000..=20 000 | 8434.5 | [`crate::constituents::rayleigh`] (only with [`AirProfile::Exponential`]) |
 //! | `aerosol` | | | [`AerosolConfig`] | |
 //! | `ozone_column_du` | DU | 0..=1000 | 300 | Bruneton 2017 §4 |
+//! | `precipitable_water_cm` | cm | 0..=10 | 1.42 | ASTM G173's reference atmosphere ([`crate::constituents::gases`]) |
 //! | `ground_albedo` | – | 0..=1 | 0.3 | Bruneton 2017 §4 (Hillaire: 0.3) |
+//! | `ground_albedo_spectrum` | – | 0..=1 per wavelength | `None` (grey `ground_albedo`) | e.g. grass (Feister & Grewe 1995) |
 //! | `sun_angular_radius_rad` | rad | (0, 0.1] | 0.2666° (Ω ≈ 6.8 × 10⁻⁵ sr) | IAU mean solar radius at 1 AU |
 //!
 //! The top of the atmosphere is at 100 km rather than Bruneton's 60 km so that the
@@ -19,6 +21,7 @@
 use crate::constituents::mie::{AerosolPhase, AerosolType};
 use crate::constituents::{mie, rayleigh};
 use crate::error::AtmosphereError;
+use crate::spectral::{Spectrum, WAVELENGTH_COUNT};
 
 /// Vertical profile of the air density (Rayleigh scattering).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -59,15 +62,29 @@ pub struct AerosolConfig {
     pub single_scattering_albedo: f64,
     /// Scale height of the exponential profile, m (10..=20 000).
     pub scale_height_m: f64,
-    /// Asymmetry parameter g of the Cornette–Shanks phase function (−0.99..=0.99).
+    /// Asymmetry parameter g of the Cornette–Shanks phase function (−0.99..=0.99); unused
+    /// with a standard type's phase function.
     pub asymmetry: f64,
-    /// The phase function: Cornette–Shanks with `asymmetry` (the default) or a standard
-    /// type's Mie fit ([`Self::of_type`]).
+    /// The phase function: a standard type's Mie fit ([`Self::of_type`]; continental by
+    /// default) or Cornette–Shanks with `asymmetry` ([`Self::bruneton_2017`]).
     pub phase: AerosolPhase,
 }
 
+/// The default aerosols: OPAC continental average ([`AerosolType::Continental`]: its ω and
+/// Mie phase function) with τ₅₅₀ = 0.1 and Preetham's α = 1.3. Of the settings tried it is
+/// the one that meets every Kider target with DISORT's still met (docs/validation.md); the
+/// previous default is [`AerosolConfig::bruneton_2017`].
 impl Default for AerosolConfig {
     fn default() -> Self {
+        AerosolConfig::of_type(AerosolType::Continental, 0.1, 1.3)
+    }
+}
+
+impl AerosolConfig {
+    /// Bruneton 2017's aerosols (§4: Cornette–Shanks g = 0.8, ω = 0.9, H_M = 1.2 km) with
+    /// τ₅₅₀ = 0.1 and α = 1.3: heliodon's default before the OPAC types. Against Kider's
+    /// measured skies its aureole is 1.4× too bright (docs/validation.md).
+    pub fn bruneton_2017() -> Self {
         AerosolConfig {
             optical_depth_550: 0.1,
             angstrom_exponent: 1.3,
@@ -77,9 +94,7 @@ impl Default for AerosolConfig {
             phase: AerosolPhase::CornetteShanks,
         }
     }
-}
 
-impl AerosolConfig {
     /// The aerosols of the OPAC standard `kind` ([`AerosolType::optics`]: its ω and phase
     /// function) with the optical depth `optical_depth_550` and Ångström exponent
     /// `angstrom_exponent` (a measured one, or the type's own from [`AerosolType::optics`]).
@@ -90,7 +105,7 @@ impl AerosolConfig {
             angstrom_exponent,
             single_scattering_albedo: ssa,
             phase,
-            ..AerosolConfig::default()
+            ..AerosolConfig::bruneton_2017()
         }
     }
 
@@ -253,8 +268,15 @@ pub struct AtmosphereConfig {
     pub aerosol: AerosolConfig,
     /// Total ozone column, Dobson units.
     pub ozone_column_du: f64,
+    /// Precipitable water (the water vapour column from the ground), cm: the 690–800 nm
+    /// water bands ([`crate::constituents::gases`]).
+    pub precipitable_water_cm: f64,
     /// Lambertian albedo of the ground, grey.
     pub ground_albedo: f64,
+    /// Spectral Lambertian albedo of the ground on the wavelength grid ([`crate::spectral`]),
+    /// which replaces the grey `ground_albedo` where given: a green ground lights the low
+    /// sky greener than a grey one of the same brightness.
+    pub ground_albedo_spectrum: Option<Spectrum>,
     /// Angular radius of the solar disk, rad.
     pub sun_angular_radius_rad: f64,
     /// Table sizes.
@@ -272,7 +294,9 @@ impl Default for AtmosphereConfig {
             rayleigh_scale_height_m: rayleigh::DEFAULT_SCALE_HEIGHT_M,
             aerosol: AerosolConfig::default(),
             ozone_column_du: 300.0,
+            precipitable_water_cm: 1.42,
             ground_albedo: 0.3,
+            ground_albedo_spectrum: None,
             sun_angular_radius_rad: 0.2666f64.to_radians(),
             resolution: TableResolution::default(),
         }
@@ -298,6 +322,13 @@ fn check(
 }
 
 impl AtmosphereConfig {
+    /// The ground's albedo on the wavelength grid: `ground_albedo_spectrum`, else the grey
+    /// `ground_albedo` at every wavelength.
+    pub fn ground_albedo_on_grid(&self) -> Spectrum {
+        self.ground_albedo_spectrum
+            .unwrap_or([self.ground_albedo; WAVELENGTH_COUNT])
+    }
+
     /// The default atmosphere with the aerosols of turbidity `T` ([`AerosolConfig::from_turbidity`])
     /// and the given ground albedo.
     pub fn from_turbidity(turbidity: f64, ground_albedo: f64) -> Result<Self, AtmosphereError> {
@@ -411,7 +442,23 @@ impl AtmosphereConfig {
             1000.0,
             "0..=1000",
         )?;
+        check(
+            "precipitable_water_cm",
+            self.precipitable_water_cm,
+            0.0,
+            10.0,
+            "0..=10 cm",
+        )?;
         check("ground_albedo", self.ground_albedo, 0.0, 1.0, "0..=1")?;
+        for a in self.ground_albedo_spectrum.iter().flatten() {
+            check(
+                "ground_albedo_spectrum",
+                *a,
+                0.0,
+                1.0,
+                "0..=1 at every wavelength",
+            )?;
+        }
         if !(self.sun_angular_radius_rad.is_finite()
             && self.sun_angular_radius_rad > 0.0
             && self.sun_angular_radius_rad <= 0.1)
@@ -457,6 +504,22 @@ mod tests {
             },
             AtmosphereConfig {
                 ozone_column_du: f64::INFINITY,
+                ..d
+            },
+            AtmosphereConfig {
+                precipitable_water_cm: -0.1,
+                ..d
+            },
+            AtmosphereConfig {
+                ground_albedo_spectrum: Some([0.1; WAVELENGTH_COUNT].map(|a| a * 11.0)),
+                ..d
+            },
+            AtmosphereConfig {
+                ground_albedo_spectrum: Some({
+                    let mut a = [0.1; WAVELENGTH_COUNT];
+                    a[7] = f64::NAN;
+                    a
+                }),
                 ..d
             },
             AtmosphereConfig {

@@ -11,6 +11,9 @@
 //!   more scattering;
 //! - `Ψ_ms = L_2nd / (1 − f_ms)` (eq. 9–10), the sum of the geometric series of all orders.
 //!
+//! The water vapour and O₂ bands weigh each step by the band transmittance of the path from
+//! the point ([`crate::constituents::gases`]).
+//!
 //! The sky then adds `σ_s(x) Ψ_ms(x)` to the in-scattering integrand (eq. 11). Units: Ψ_ms is
 //! radiance per unit solar illuminance, sr⁻¹. The sphere integral uses a Fibonacci lattice
 //! of directions (a uniform, deterministic cover of the sphere); each ray is marched with
@@ -98,7 +101,8 @@ pub(crate) struct Scene<'a> {
     pub planet: &'a Planet,
     pub medium: &'a Medium,
     pub transmittance: &'a TransmittanceLut,
-    pub ground_albedo: f64,
+    /// Lambertian albedo of the ground per wavelength.
+    pub ground_albedo: Spectrum,
     pub sun_radius_rad: f64,
 }
 
@@ -199,6 +203,7 @@ fn psi_ms(scene: &Scene, dirs: &[DVec3], steps: usize, altitude: f64, mu_s: f64)
     for &dir in dirs {
         let (length, hits_ground) = p.ray_length(r0, dir.y);
         let mut throughput = [1.0f64; WAVELENGTH_COUNT];
+        let (mut air_column, mut water_column) = (0.0, 0.0);
         let mut t_prev = 0.0;
         for k in 1..=steps {
             let t_next = step_end(length, k, steps, hits_ground);
@@ -206,7 +211,17 @@ fn psi_ms(scene: &Scene, dirs: &[DVec3], steps: usize, altitude: f64, mu_s: f64)
             let pos = origin + dir * (0.5 * (t_prev + t_next));
             t_prev = t_next;
             let r = pos.length();
-            let d = m.densities(r - p.ground_radius_m);
+            let altitude = r - p.ground_radius_m;
+            let d = m.densities(altitude);
+            let water = m.water_density(altitude);
+            let mut gas = [1.0; WAVELENGTH_COUNT];
+            m.apply_gas_transmittance(
+                &mut gas,
+                air_column + 0.5 * d[0] * dt,
+                water_column + 0.5 * water * dt,
+            );
+            air_column += d[0] * dt;
+            water_column += water * dt;
             let sunlight =
                 scene
                     .transmittance
@@ -215,7 +230,7 @@ fn psi_ms(scene: &Scene, dirs: &[DVec3], steps: usize, altitude: f64, mu_s: f64)
                 let ext = m.ms_extinction(l, d);
                 let scat = m.ms_scattering(l, d);
                 let seg = (-ext * dt).exp();
-                let w = throughput[l] * step_integral(ext, dt, seg) * scat;
+                let w = throughput[l] * gas[l] * step_integral(ext, dt, seg) * scat;
                 l2[l] += w * sunlight[l] * isotropic;
                 fms[l] += w;
                 throughput[l] *= seg;
@@ -229,9 +244,11 @@ fn psi_ms(scene: &Scene, dirs: &[DVec3], steps: usize, altitude: f64, mu_s: f64)
                 scene
                     .transmittance
                     .sunlight(p, p.ground_radius_m, mu_g, scene.sun_radius_rad);
-            let lambert = scene.ground_albedo / PI * mu_g.max(0.0);
+            let lambert = mu_g.max(0.0) / PI;
+            let mut gas = [1.0; WAVELENGTH_COUNT];
+            m.apply_gas_transmittance(&mut gas, air_column, water_column);
             for l in 0..WAVELENGTH_COUNT {
-                l2[l] += throughput[l] * lambert * sunlight[l];
+                l2[l] += throughput[l] * gas[l] * scene.ground_albedo[l] * lambert * sunlight[l];
             }
         }
     }
@@ -252,8 +269,9 @@ const MAX_TRANSFER: f64 = 0.999;
 /// `L_2nd ≤ f_ms/(4π) + ρ/π · (1 − f_ms)`, hence with the cap `c` ([`MAX_TRANSFER`])
 /// `Ψ_ms = L_2nd / (1 − min(f_ms, c)) ≤ 1/(4π(1 − c)) + ρ/π` = 79.6 sr⁻¹ + ρ/π. Real
 /// values are ~10⁻² sr⁻¹; the cache refuses anything above the bound.
-pub(crate) fn psi_ms_bound_sr(ground_albedo: f64) -> f64 {
-    1.0 / (4.0 * PI * (1.0 - MAX_TRANSFER)) + ground_albedo.max(0.0) / PI
+pub(crate) fn psi_ms_bound_sr(ground_albedo: &Spectrum) -> f64 {
+    let brightest = ground_albedo.iter().fold(0.0f64, |a, &b| a.max(b));
+    1.0 / (4.0 * PI * (1.0 - MAX_TRANSFER)) + brightest / PI
 }
 
 #[cfg(test)]
@@ -291,7 +309,7 @@ mod table_tests {
         planet: Planet,
         medium: Medium,
         transmittance: TransmittanceLut,
-        albedo: f64,
+        albedo: Spectrum,
         sun_radius: f64,
     }
 
@@ -308,7 +326,7 @@ mod table_tests {
                 planet,
                 medium,
                 transmittance,
-                albedo: c.ground_albedo,
+                albedo: c.ground_albedo_on_grid(),
                 sun_radius: c.sun_angular_radius_rad,
             }
         }
@@ -398,7 +416,7 @@ mod table_tests {
     fn built_values_respect_the_cache_bound() {
         let f = Fixture::new();
         let lut = MultipleScatteringLut::build(&f.scene(), 8, 4, 16, 6);
-        let bound = psi_ms_bound_sr(f.albedo);
+        let bound = psi_ms_bound_sr(&f.albedo);
         assert!((79.5..80.0).contains(&bound), "{bound}");
         assert!(lut
             .table

@@ -9,7 +9,9 @@
 //!
 //! with `E` the extraterrestrial spectral irradiance, `T_sun` the transmittance to the sun
 //! times the part of the disk above the local horizon (the planet's shadow, which gives the
-//! twilight sky), and the last term the sun-lit ground where the ray meets it. The sun is
+//! twilight sky), and the last term the sun-lit ground where the ray meets it. The water
+//! vapour and O₂ bands multiply each step by the band transmittance of the path from the
+//! eye ([`crate::constituents::gases`]; `T_sun` has them for the path to the sun). The sun is
 //! so far away that the scattering angle θ is the same all along the ray, so the table
 //! stores the three integrals without the phase functions — Rayleigh, aerosol and the
 //! isotropic rest (multiple scattering and ground) — as Bruneton & Neyret 2008 store single
@@ -118,6 +120,7 @@ impl SkyView {
         let scene = a.scene();
         let m = &a.medium;
         let e_ext = a.solar_on_grid;
+        let ground_albedo = c.ground_albedo_on_grid();
         let lit_by = a
             .delta_transmittance
             .as_ref()
@@ -140,6 +143,8 @@ impl SkyView {
                 // forward-scattered aureole); the first scattering keeps the exact phase
                 // functions — the TMS correction of Nakajima & Tanaka 1988.
                 let mut throughput = [1.0f64; WAVELENGTH_COUNT];
+                // Air and water columns (m) from the eye, for the gas bands of the view leg.
+                let (mut air_column, mut water_column) = (0.0, 0.0);
                 let mut t_prev = 0.0;
                 for k in 0..steps {
                     let t_next = length * ((k + 1) as f64 / steps as f64).powi(2);
@@ -149,13 +154,22 @@ impl SkyView {
                     let r = pos.length();
                     let altitude = r - p.ground_radius_m;
                     let d = m.densities(altitude);
+                    let water = m.water_density(altitude);
+                    let mut gas = [1.0; WAVELENGTH_COUNT];
+                    m.apply_gas_transmittance(
+                        &mut gas,
+                        air_column + 0.5 * d[0] * dt,
+                        water_column + 0.5 * water * dt,
+                    );
+                    air_column += d[0] * dt;
+                    water_column += water * dt;
                     let mu_p = pos.dot(sun_local) / r;
                     let sunlight = lit_by.sunlight(p, r, mu_p, c.sun_angular_radius_rad);
                     let psi = a.multiple_scattering.sample(p, altitude, mu_p);
                     for w in 0..WAVELENGTH_COUNT {
                         let ext = m.ms_extinction(w, d);
                         let seg = (-ext * dt).exp();
-                        let weight = throughput[w] * step_integral(ext, dt, seg);
+                        let weight = throughput[w] * gas[w] * step_integral(ext, dt, seg);
                         let s_r = m.rayleigh_scattering[w] * d[0];
                         let s_m = m.mie_scattering[w] * d[1];
                         sums[0][w] += weight * s_r * sunlight[w];
@@ -169,9 +183,12 @@ impl SkyView {
                     let mu_g = pos.normalize().dot(sun_local);
                     let sunlight =
                         lit_by.sunlight(p, p.ground_radius_m, mu_g, c.sun_angular_radius_rad);
-                    let lambert = c.ground_albedo / PI * mu_g.max(0.0);
+                    let lambert = mu_g.max(0.0) / PI;
+                    let mut gas = [1.0; WAVELENGTH_COUNT];
+                    m.apply_gas_transmittance(&mut gas, air_column, water_column);
                     for w in 0..WAVELENGTH_COUNT {
-                        sums[2][w] += throughput[w] * lambert * sunlight[w];
+                        sums[2][w] +=
+                            throughput[w] * gas[w] * ground_albedo[w] * lambert * sunlight[w];
                     }
                 }
                 for (term, sum) in sums.iter().enumerate() {
@@ -525,8 +542,8 @@ pub(crate) mod validation {
         let g = astm_g173().unwrap();
         // Transmittance along the sun's path vs G173's direct+circumsolar / extraterrestrial
         // (the ratio cancels the Fraunhofer lines). Model / G173: 0.994 (360 nm), 0.992 (400),
-        // 1.000 (500), 1.008 (550), 1.019 (600), 1.014 (650); at 700 nm 1.050, where G173
-        // has water-vapour and O₂-B absorption that this model leaves out.
+        // 1.000 (500), 1.008 (550), 1.019 (600), 1.014 (650); at 700 nm 1.050 without the
+        // water vapour band (Iqbal's k_wa(700) is small; G173's O₂ B band is not in Iqbal's k_g).
         for (l, tol) in [
             (360.0, 0.02),
             (400.0, 0.02),
@@ -540,6 +557,30 @@ pub(crate) mod validation {
             assert!(
                 (model / reference - 1.0).abs() < tol,
                 "{l} nm: {model} vs {reference}"
+            );
+        }
+        // The water vapour and O₂ A bands, against G173's direct / extraterrestrial averaged
+        // over each grid sample's hat (±10 nm, the band the sample stands for; G173's lines
+        // are finer than the grid): model / G173 = 1.060 (720 nm; 1.163 without water
+        // vapour), 1.040 (730; 1.133), 0.998 (760, O₂ A; the model without O₂ would transmit
+        // about 1.3× more). Not in Iqbal's tables: the O₂ B band at 687 nm (1.105 at 690 nm)
+        // and the 820 nm water band (1.18).
+        let hat_ratio = |c: f64| {
+            let (mut num, mut den) = (0.0, 0.0);
+            for k in 0..=40 {
+                let x = c - 10.0 + 0.5 * k as f64;
+                let w = 1.0 - (x - c).abs() / 10.0;
+                num += w * g.direct_circumsolar(x);
+                den += w * g.extraterrestrial(x);
+            }
+            num / den
+        };
+        for (l, tol) in [(720.0, 0.08), (730.0, 0.06), (760.0, 0.03)] {
+            let model = interpolate(sky.sun_transmittance(), l);
+            let reference = hat_ratio(l);
+            assert!(
+                (model / reference - 1.0).abs() < tol,
+                "{l} nm band: {model} vs {reference}"
             );
         }
         // Direct normal irradiance 360–700 nm: G173 gives 394.0 W/m² there (43.8 % of its

@@ -9,7 +9,8 @@
 //! `d_min = R_t − r`, `d_max = ρ + H`: `x_μ = 0` is the zenith, `x_μ = 1` the horizon, which
 //! puts resolution where the transmittance changes fastest. `T = exp(−τ)` with the optical
 //! depth `τ(λ) = Σ_k β_k(λ) ∫ d_k(h(s)) ds` (Beer–Lambert; Hillaire 2020 eq. 2), the column
-//! integrals by the trapezoidal rule.
+//! integrals by the trapezoidal rule; times the water vapour and O₂ band transmittances of
+//! the same path's air and water columns ([`crate::constituents::gases`], not Beer–Lambert).
 
 use rayon::prelude::*;
 
@@ -64,7 +65,8 @@ fn coords_of(p: &Planet, r: f64, mu: f64) -> (f64, f64) {
     (x_mu, rho / big_h)
 }
 
-/// Column integrals (m) of the three relative densities along `steps` segments of the ray
+/// Column integrals (m) of the relative densities `[air, aerosol, ozone, water vapour]`
+/// along `steps` segments of the ray
 /// from `r` along `μ` over the distance `length`. On each segment the exponential profiles
 /// are integrated exactly for a density that varies exponentially along it,
 /// `Δ (ρ_a − ρ_b) / ln(ρ_a/ρ_b)` (the logarithmic mean), which stays accurate with steps
@@ -76,18 +78,20 @@ pub(crate) fn column_integrals(
     mu: f64,
     length: f64,
     steps: usize,
-) -> [f64; 3] {
+) -> [f64; 4] {
     let dt = length / steps as f64;
     let density_at = |k: usize| {
         let t = k as f64 * dt;
         let rt = (t * t + 2.0 * r * mu * t + r * r).max(0.0).sqrt();
-        medium.densities(rt - p.ground_radius_m)
+        let h = rt - p.ground_radius_m;
+        let [air, aerosol, ozone] = medium.densities(h);
+        [air, aerosol, ozone, medium.water_density(h)]
     };
-    let mut sum = [0.0; 3];
+    let mut sum = [0.0; 4];
     let mut a = density_at(0);
     for k in 1..=steps {
         let b = density_at(k);
-        for c in 0..2 {
+        for c in [0, 1, 3] {
             sum[c] += dt * log_mean(a[c], b[c]);
         }
         sum[2] += dt * 0.5 * (a[2] + b[2]);
@@ -121,10 +125,14 @@ impl TransmittanceLut {
                     let x_r = j as f64 / (height - 1) as f64;
                     let (r, mu) = r_mu_of(p, x_mu, x_r);
                     let length = p.distance_to_top(r, mu);
-                    let tau =
-                        medium.optical_depth(column_integrals(p, medium, r, mu, length, steps));
-                    for (k, t) in tau.iter().enumerate() {
-                        row[i * WAVELENGTH_COUNT + k] = (-t).exp() as f32;
+                    let [air, aerosol, ozone, water] =
+                        column_integrals(p, medium, r, mu, length, steps);
+                    let mut t = medium
+                        .optical_depth([air, aerosol, ozone])
+                        .map(|t| (-t).exp());
+                    medium.apply_gas_transmittance(&mut t, air, water);
+                    for (k, t) in t.iter().enumerate() {
+                        row[i * WAVELENGTH_COUNT + k] = *t as f32;
                     }
                 }
             });

@@ -4,8 +4,9 @@
 //! ```text
 //! model NAME T ALB    use the analytic model NAME (preetham, hosek) at turbidity T and
 //!                     ground albedo ALB instead of the atmosphere (only `sun` and `dir`)
-//! atm key=value ...   configure (tau550, alpha, ssa, g, ozone_du, albedo, altitude_m,
-//!                     aerosol=continental|urban|maritime|desert (ω and phase),
+//! atm key=value ...   configure (tau550, alpha, ssa, g, ozone_du, pwat (cm), albedo, altitude_m,
+//!                     aerosol=continental|urban|maritime|desert (ω and phase) or cs (Bruneton 2017),
+//!                     albedo_spectrum=A1:…:A48 (the ground's albedo on the grid),
 //!                     air=us76|exp, ms=similarity|isotropic, res=default|coarse, and the table sizes tmu talt tsteps msmu
 //!                     msalt msdir mssteps saz sel ssteps); answers "atm <build seconds>"
 //! sun ELEV AZ         build the sky view for the sun at elevation ELEV and azimuth AZ
@@ -16,6 +17,7 @@
 //! spec ELEV AZ        answers "spec" and the 48 spectral radiances of the grid
 //! irr                 answers "irr DNI_lux DHI_lux GHI_lux DNI_W DHI_W" (W·m⁻² over 360–830 nm)
 //! dnispec             answers "dnispec" and the 48 direct normal spectral irradiances
+//! sunt                answers "sunt" and the 48 transmittances to the sun
 //! tau                 answers "tau" and 3 × 48 vertical optical depths (Rayleigh, aerosol
 //!                     extinction, ozone) of the configured atmosphere
 //! etr                 answers "etr" and the 48 extraterrestrial irradiances of the grid
@@ -33,8 +35,8 @@ use std::time::Instant;
 use glam::DVec3;
 use heliodon_atmosphere::spectral::{wavelength_nm, WAVELENGTH_COUNT};
 use heliodon_atmosphere::{
-    AerosolPhase, AerosolType, AirProfile, Atmosphere, AtmosphereConfig, MultipleScattering,
-    SkyView, TableResolution,
+    AerosolConfig, AerosolPhase, AerosolType, AirProfile, Atmosphere, AtmosphereConfig,
+    MultipleScattering, SkyView, TableResolution,
 };
 use heliodon_color::cie1931_2deg;
 use heliodon_sky::{SkyModel, SkyModelKind, SkyParams};
@@ -75,11 +77,34 @@ fn parse_config(words: &[&str]) -> Result<AtmosphereConfig, String> {
             };
             continue;
         }
+        if k == "aerosol" && v == "cs" {
+            // Bruneton 2017's Cornette–Shanks aerosol, keeping τ₅₅₀ and α.
+            c.aerosol = AerosolConfig {
+                optical_depth_550: c.aerosol.optical_depth_550,
+                angstrom_exponent: c.aerosol.angstrom_exponent,
+                ..AerosolConfig::bruneton_2017()
+            };
+            continue;
+        }
         if k == "aerosol" {
             let kind = AerosolType::from_name(v).ok_or(format!("aerosol={v}"))?;
             let (ssa, _, phase) = kind.optics();
             c.aerosol.single_scattering_albedo = ssa;
             c.aerosol.phase = phase;
+            continue;
+        }
+        if k == "albedo_spectrum" {
+            let values: Vec<f64> = v
+                .split(':')
+                .map(|x| {
+                    x.parse::<f64>()
+                        .map_err(|_| format!("albedo_spectrum: {x}"))
+                })
+                .collect::<Result<_, _>>()?;
+            let spectrum: [f64; WAVELENGTH_COUNT] = values
+                .try_into()
+                .map_err(|_| format!("albedo_spectrum: {WAVELENGTH_COUNT} values wanted"))?;
+            c.ground_albedo_spectrum = Some(spectrum);
             continue;
         }
         if k == "ms" {
@@ -116,6 +141,7 @@ fn parse_config(words: &[&str]) -> Result<AtmosphereConfig, String> {
             "ssa" => c.aerosol.single_scattering_albedo = x,
             "g" => c.aerosol.asymmetry = x,
             "ozone_du" => c.ozone_column_du = x,
+            "pwat" => c.precipitable_water_cm = x,
             "albedo" => c.ground_albedo = x,
             "altitude_m" => c.observer_altitude_m = x,
             _ => return Err(format!("unknown key {k}")),
@@ -276,6 +302,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             dni_w,
                             dhi_w
                         )?;
+                    }
+                    "sunt" => {
+                        let text: Vec<String> = s
+                            .sun_transmittance()
+                            .iter()
+                            .map(|t| format!("{t:.6e}"))
+                            .collect();
+                        writeln!(out, "sunt {}", text.join(" "))?;
                     }
                     "dnispec" => {
                         let text: Vec<String> = (0..WAVELENGTH_COUNT)

@@ -24,8 +24,9 @@ fn coarse(config: AtmosphereConfig) -> AtmosphereConfig {
 }
 
 /// Kider et al. 2014, 2013-05-27 11:00 EDT scan (samples 1–80; 0 is unreliable), with that
-/// day's AERONET aerosol (τ₅₅₀ 0.095, α 1.05), 330 DU, albedo 0.2, observer at 250 m, as
-/// validate.py. Inputs from validate.py: the sun at 57.24° elevation (SPA at mid-scan) and at
+/// day's AERONET aerosol (τ₅₅₀ 0.095, α 1.05) of the default (OPAC continental) type, 330 DU,
+/// observer at 250 m and ground albedo 0.067 (the grass of Feister & Grewe 1995 that Bruneton
+/// 2017 uses for these measurements, weighted by ȳ), as validate.py. Inputs from validate.py: the sun at 57.24° elevation (SPA at mid-scan) and at
 /// 107.70° azimuth in the scan's own frame (the measured sky's axis of mirror symmetry).
 #[test]
 fn kider_scan_aureole_and_sky_body() {
@@ -36,7 +37,7 @@ fn kider_scan_aureole_and_sky_body() {
             ..AerosolConfig::default()
         },
         ozone_column_du: 330.0,
-        ground_albedo: 0.2,
+        ground_albedo: 0.067,
         observer_altitude_m: 250.0,
         ..AtmosphereConfig::default()
     });
@@ -72,20 +73,17 @@ fn kider_scan_aureole_and_sky_body() {
     let rms = (body.iter().map(|r| (r - 1.0).powi(2)).sum::<f64>() / body.len() as f64).sqrt();
     let bias = body.iter().map(|r| r - 1.0).sum::<f64>() / body.len() as f64;
     let chroma_rms = (chroma.iter().map(|d| d * d).sum::<f64>() / chroma.len() as f64).sqrt();
-    // Issue 12's targets are 0.8–1.25 (aureole), 15 % RMS, |bias| ≤ 8 %, chromaticity 0.012.
-    // Measured here (coarse tables, this one scan): aureole ×1.42, body RMS 11.6 %, bias
-    // −0.1 %, chromaticity 0.019 (bluer than measured). With the isotropic multiple
-    // scattering of Hillaire 2020 it was ×1.40, 18.6 %, +10.6 % and 0.0091: its sideways
-    // aerosol light made the body too bright but whiter. The aureole and chromaticity bounds
-    // are the measured values with a margin, short of the targets (Cornette–Shanks g = 0.8 is
-    // too bright 10–25° from the sun and too dim in the body for this day's aerosol).
+    // Issue 12's targets, which this scan meets with the continental type and the grass
+    // albedo: aureole ×1.066, body RMS 6.6 %, bias −0.6 %, chromaticity 0.0111 (coarse
+    // tables). With Bruneton 2017's Cornette–Shanks aerosol (the previous default) and albedo
+    // 0.2 it was ×1.42, 11.6 %, −0.1 %, 0.019: too bright 10–25° from the sun and too blue.
     assert!(
-        (0.8..1.5).contains(&median),
+        (0.8..=1.25).contains(&median),
         "aureole median ratio {median}"
     );
-    assert!(rms < 0.15, "sky body RMS {rms}");
-    assert!(bias.abs() < 0.08, "sky body bias {bias}");
-    assert!(chroma_rms < 0.022, "chromaticity RMS {chroma_rms}");
+    assert!(rms <= 0.15, "sky body RMS {rms}");
+    assert!(bias.abs() <= 0.08, "sky body bias {bias}");
+    assert!(chroma_rms <= 0.012, "chromaticity RMS {chroma_rms}");
 }
 
 /// Spitschan et al. 2016, rural site (about 700 m): horizontal illuminance against the

@@ -4,12 +4,15 @@
 //! | --- | --- | --- | --- |
 //! | optical depth at 550 nm, `τ₅₅₀` | – | 0..=5 | 0.1 |
 //! | Ångström exponent α | – | 0..=3 | 1.3 |
-//! | single-scattering albedo ω | – | 0..=1 | 0.9 |
+//! | single-scattering albedo ω | – | 0..=1 | 0.841 (OPAC continental) |
 //! | scale height `H_M` | m | > 0 | 1200 |
-//! | Cornette–Shanks asymmetry g | – | −1 < g < 1 | 0.8 |
+//! | phase function | sr⁻¹ | | double Henyey–Greenstein fit of OPAC continental's Mie phase ([`AerosolType`]) |
+//! | Cornette–Shanks asymmetry g (with [`AerosolPhase::CornetteShanks`]) | – | −1 < g < 1 | 0.8 |
 //!
-//! Defaults after Bruneton 2017 (*A Qualitative and Quantitative Evaluation of 8 Clear Sky
-//! Models*, §4: H_M = 1.2 km, ω = 0.9, g = 0.8) and Preetham et al. 1999 (α = 1.3).
+//! The default is OPAC's continental average ([`AerosolType::Continental`]); H_M = 1.2 km
+//! after Bruneton 2017 (*A Qualitative and Quantitative Evaluation of 8 Clear Sky Models*, §4),
+//! α = 1.3 after Preetham et al. 1999. Bruneton 2017's Cornette–Shanks aerosol (g = 0.8,
+//! ω = 0.9), the previous default, is [`crate::AerosolConfig::bruneton_2017`].
 
 use std::f64::consts::PI;
 
@@ -50,7 +53,8 @@ pub fn henyey_greenstein_phase(cos_theta: f64, g: f64) -> f64 {
 /// The aerosol phase function.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum AerosolPhase {
-    /// Cornette–Shanks with the parameter [`crate::AerosolConfig::asymmetry`].
+    /// Cornette–Shanks with the parameter [`crate::AerosolConfig::asymmetry`]
+    /// ([`crate::AerosolConfig::bruneton_2017`]).
     CornetteShanks,
     /// `w HG(g₁) + (1 − w) HG(g₂)`, fitted to a Mie phase function ([`AerosolType`]).
     DoubleHenyeyGreenstein {

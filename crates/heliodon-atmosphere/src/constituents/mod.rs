@@ -8,7 +8,9 @@
 //! | air molecules ([`rayleigh`]) | `β_R = σ(λ) N_s` at sea level, scattering only | US Standard Atmosphere 1976, or `exp(−h/H_R)` |
 //! | aerosols ([`mie`]) | `β_M,ext = τ(λ) / H_M` at sea level, scattering `ω β_M,ext` | `exp(−h/H_M)` |
 //! | ozone ([`ozone`]) | `β_O = k_o l / 15 km` at 25 km, absorption only | tent 10–40 km |
+//! | water vapour, O₂ ([`gases`]) | Leckner's band transmittances (not Beer–Lambert) | water `exp(−h/2 km)`, O₂ as the air |
 
+pub mod gases;
 pub mod mie;
 pub mod ozone;
 pub mod rayleigh;
@@ -31,6 +33,13 @@ pub(crate) struct Medium {
     /// Fraction of each aerosol scattering that the multiple scattering counts as
     /// unscattered ([`MultipleScattering::Similarity`]: the mean cosine of the phase function).
     pub ms_forward_fraction: f64,
+    /// Wavelength indices of the absorption bands with their `(k_wa, k_g)` ([`gases`]).
+    gas_bands: Vec<(usize, f64, f64)>,
+    /// Precipitable water `w` from sea level, cm, per metre of the water density's column.
+    water_cm_per_column_m: f64,
+    /// Column (m) of the relative air density from sea level to the top, which makes a
+    /// path's air column its pressure-corrected air mass.
+    air_vertical_column_m: f64,
     air_profile: AirProfile,
     rayleigh_scale_height_m: f64,
     mie_scale_height_m: f64,
@@ -49,7 +58,29 @@ impl Medium {
             mie::angstrom_optical_depth(a.optical_depth_550, a.angstrom_exponent, wavelength_nm(i))
                 / a.scale_height_m
         });
+        let mut gas_bands = Vec::new();
+        for i in 0..WAVELENGTH_COUNT {
+            let k_wa = gases::water_coefficient_per_cm(wavelength_nm(i))?;
+            let k_g = gases::mixed_gas_coefficient(wavelength_nm(i))?;
+            if k_wa > 0.0 || k_g > 0.0 {
+                gas_bands.push((i, k_wa, k_g));
+            }
+        }
+        let thickness = config.top_radius_m - config.ground_radius_m;
+        let air_at = |h: f64| match config.air_profile {
+            AirProfile::UsStandard1976 => rayleigh::us_standard_1976_relative_density(h),
+            AirProfile::Exponential => (-h / config.rayleigh_scale_height_m).exp(),
+        };
+        // Midpoint rule on 10 m steps: 0.01 % on the 1976 profile's column.
+        let n = (thickness / 10.0).ceil().max(1.0) as usize;
+        let dz = thickness / n as f64;
+        let air_vertical_column_m = (0..n).map(|k| air_at((k as f64 + 0.5) * dz) * dz).sum();
+        let water_column_m =
+            gases::WATER_SCALE_HEIGHT_M * (1.0 - (-thickness / gases::WATER_SCALE_HEIGHT_M).exp());
         Ok(Medium {
+            gas_bands,
+            water_cm_per_column_m: config.precipitable_water_cm / water_column_m,
+            air_vertical_column_m,
             rayleigh_scattering: std::array::from_fn(|i| {
                 rayleigh::cross_section_m2(wavelength_nm(i)) * rayleigh::SEA_LEVEL_NUMBER_DENSITY_M3
             }),
@@ -116,6 +147,29 @@ impl Medium {
             ms_forward_fraction: 0.0,
             ..self.clone()
         })
+    }
+
+    /// Relative water vapour density (1 at the ground) at `altitude_m`.
+    #[inline]
+    pub fn water_density(&self, altitude_m: f64) -> f64 {
+        gases::relative_water_density(altitude_m)
+    }
+
+    /// Multiplies `t` by the band transmittances ([`gases`]) of a path whose columns (m) of
+    /// the relative air and water vapour densities are `air_column_m` and `water_column_m`.
+    #[inline]
+    pub fn apply_gas_transmittance(
+        &self,
+        t: &mut Spectrum,
+        air_column_m: f64,
+        water_column_m: f64,
+    ) {
+        let air_mass = air_column_m / self.air_vertical_column_m;
+        let water_cm = water_column_m * self.water_cm_per_column_m;
+        for &(i, k_wa, k_g) in &self.gas_bands {
+            t[i] *= gases::water_transmittance(k_wa, water_cm)
+                * gases::mixed_gas_transmittance(k_g, air_mass);
+        }
     }
 
     /// Spectral optical depth of a path with the column integrals `c` (m) of the three

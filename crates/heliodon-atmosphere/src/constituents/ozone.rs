@@ -39,6 +39,15 @@ pub fn relative_density(altitude_m: f64) -> f64 {
 }
 
 fn parse(text: &str) -> Result<Vec<(f64, f64)>, AtmosphereError> {
+    parse_table(text, "Iqbal 1983 ozone k_o")
+}
+
+/// The rows `(wavelength nm, coefficient ≥ 0)` of a two-column CSV table with one header
+/// line and increasing wavelengths; `table` names it in errors.
+pub(crate) fn parse_table(
+    text: &str,
+    table: &'static str,
+) -> Result<Vec<(f64, f64)>, AtmosphereError> {
     let mut rows: Vec<(f64, f64)> = Vec::new();
     for (n, raw) in text.lines().enumerate().skip(1) {
         let line = raw.trim();
@@ -46,7 +55,7 @@ fn parse(text: &str) -> Result<Vec<(f64, f64)>, AtmosphereError> {
             continue;
         }
         let error = |reason: String| AtmosphereError::Data {
-            table: "Iqbal 1983 ozone k_o",
+            table,
             line: n + 1,
             reason,
         };
@@ -61,7 +70,7 @@ fn parse(text: &str) -> Result<Vec<(f64, f64)>, AtmosphereError> {
     }
     if rows.len() < 2 {
         return Err(AtmosphereError::Data {
-            table: "Iqbal 1983 ozone k_o",
+            table,
             line: 1,
             reason: "fewer than 2 data lines".to_string(),
         });
@@ -81,16 +90,20 @@ fn table() -> Result<&'static [(f64, f64)], AtmosphereError> {
 /// Iqbal's ozone absorption coefficient `k_o` (cm⁻¹, per atm-cm of column) at
 /// `wavelength_nm`, linearly interpolated; zero outside 300–790 nm.
 pub fn absorption_coefficient_per_cm(wavelength_nm: f64) -> Result<f64, AtmosphereError> {
-    let t = table()?;
+    Ok(interpolate_table(table()?, wavelength_nm))
+}
+
+/// The table's coefficient at `wavelength_nm`, linearly interpolated; zero outside it.
+pub(crate) fn interpolate_table(t: &[(f64, f64)], wavelength_nm: f64) -> f64 {
     if !(t[0].0..=t[t.len() - 1].0).contains(&wavelength_nm) {
-        return Ok(0.0);
+        return 0.0;
     }
     let i = t
         .partition_point(|r| r.0 <= wavelength_nm)
         .clamp(1, t.len() - 1)
         - 1;
     let s = (wavelength_nm - t[i].0) / (t[i + 1].0 - t[i].0);
-    Ok(t[i].1 + s * (t[i + 1].1 - t[i].1))
+    t[i].1 + s * (t[i + 1].1 - t[i].1)
 }
 
 #[cfg(test)]

@@ -1,0 +1,125 @@
+//! Absorption bands of water vapour (690–800 nm) and of the uniformly mixed gases (the O₂
+//! A band at 760 nm): Leckner's band transmittances with Iqbal's coefficients.
+//!
+//! | quantity | unit | value |
+//! | --- | --- | --- |
+//! | `k_wa(λ)` | per cm of precipitable water | Iqbal 1983 p. 130, 690–800 nm (`data/README.md`) |
+//! | `k_g(λ)` | per unit air mass | Iqbal 1983 p. 130, 760 and 770 nm |
+//! | precipitable water `w` | cm | [`crate::AtmosphereConfig::precipitable_water_cm`], default 1.42 |
+//! | water vapour profile | – | `exp(−h / 2 km)` |
+//!
+//! Leckner 1978 (*The spectral distribution of solar radiation at the earth's surface —
+//! elements of a model*, Solar Energy 20, 143), as Preetham et al. 1999 give it (Appendix A):
+//!
+//! - water vapour `T_w = exp(−0.2385 k_wa u / (1 + 20.07 k_wa u)^0.45)`, `u = w m_w` the
+//!   precipitable water along the path (cm);
+//! - mixed gases `T_g = exp(−1.41 k_g m / (1 + 118.93 k_g m)^0.45)`, `m` the path's air
+//!   column over the vertical column from sea level (the pressure-corrected air mass).
+//!
+//! These are band models: the strong lines saturate, so the transmittance is not the
+//! exponential of a coefficient times the path and does not multiply along a path. The
+//! transmittance table applies them to the whole path from a point to the sun; the sky's
+//! ray marches apply them to the path from the eye (or from a multiple-scattering point) to
+//! the scattering point and multiply the two legs, which is exact for weak lines and
+//! overstates the absorption of scattered light in the saturated 720 nm water and 760 nm O₂
+//! bands. The scale height of the water vapour (2 km, a typical value) matters only through
+//! the observer's altitude and grazing paths: the column is `w` whatever it is.
+
+use std::sync::OnceLock;
+
+use super::ozone::{interpolate_table, parse_table};
+use crate::error::AtmosphereError;
+
+static IQBAL_KWA_CSV: &str = include_str!("../../data/iqbal1983_water_kwa.csv");
+static IQBAL_KG_CSV: &str = include_str!("../../data/iqbal1983_mixed_gas_kg.csv");
+
+/// Scale height of the water vapour density, m.
+pub const WATER_SCALE_HEIGHT_M: f64 = 2000.0;
+
+type Table = Result<Vec<(f64, f64)>, AtmosphereError>;
+
+fn water_table() -> Result<&'static [(f64, f64)], AtmosphereError> {
+    static TABLE: OnceLock<Table> = OnceLock::new();
+    TABLE
+        .get_or_init(|| parse_table(IQBAL_KWA_CSV, "Iqbal 1983 water vapour k_wa"))
+        .as_ref()
+        .map(Vec::as_slice)
+        .map_err(Clone::clone)
+}
+
+fn mixed_gas_table() -> Result<&'static [(f64, f64)], AtmosphereError> {
+    static TABLE: OnceLock<Table> = OnceLock::new();
+    TABLE
+        .get_or_init(|| parse_table(IQBAL_KG_CSV, "Iqbal 1983 mixed gas k_g"))
+        .as_ref()
+        .map(Vec::as_slice)
+        .map_err(Clone::clone)
+}
+
+/// Iqbal's water vapour coefficient `k_wa` (per cm of precipitable water) at
+/// `wavelength_nm`, linearly interpolated; zero outside 689–800 nm.
+pub fn water_coefficient_per_cm(wavelength_nm: f64) -> Result<f64, AtmosphereError> {
+    Ok(interpolate_table(water_table()?, wavelength_nm))
+}
+
+/// Iqbal's mixed-gas coefficient `k_g` (per unit air mass) at `wavelength_nm`, linearly
+/// interpolated; zero outside 759–771 nm.
+pub fn mixed_gas_coefficient(wavelength_nm: f64) -> Result<f64, AtmosphereError> {
+    Ok(interpolate_table(mixed_gas_table()?, wavelength_nm))
+}
+
+/// Leckner's water vapour band transmittance for `k_wa` and `u` cm of precipitable water
+/// along the path.
+#[inline]
+pub fn water_transmittance(k_wa: f64, u_cm: f64) -> f64 {
+    let x = k_wa * u_cm.max(0.0);
+    (-0.2385 * x / (1.0 + 20.07 * x).powf(0.45)).exp()
+}
+
+/// Leckner's mixed-gas band transmittance for `k_g` and the pressure-corrected air mass `m`.
+#[inline]
+pub fn mixed_gas_transmittance(k_g: f64, air_mass: f64) -> f64 {
+    let x = k_g * air_mass.max(0.0);
+    (-1.41 * x / (1.0 + 118.93 * x).powf(0.45)).exp()
+}
+
+/// Relative water vapour density (1 at the ground) at `altitude_m`.
+#[inline]
+pub fn relative_water_density(altitude_m: f64) -> f64 {
+    (-altitude_m.max(0.0) / WATER_SCALE_HEIGHT_M).exp()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn iqbal_values() {
+        // Iqbal 1983 p. 130 (data/iqbal1983_*.csv): k_wa(720 nm) = 1.0, k_wa(730) = 0.87,
+        // k_g(760 nm) = 3.0; nothing below 689 nm or above 800 nm.
+        assert_eq!(water_coefficient_per_cm(720.0).unwrap(), 1.0);
+        assert!((water_coefficient_per_cm(725.0).unwrap() - 0.935).abs() < 1e-12);
+        assert_eq!(water_coefficient_per_cm(550.0).unwrap(), 0.0);
+        assert_eq!(water_coefficient_per_cm(820.0).unwrap(), 0.0);
+        assert_eq!(mixed_gas_coefficient(760.0).unwrap(), 3.0);
+        assert_eq!(mixed_gas_coefficient(700.0).unwrap(), 0.0);
+    }
+
+    #[test]
+    fn leckner_transmittances() {
+        // Hand values of Leckner's formulas: the 720 nm water band with 1.42 cm at air mass
+        // 1: x = 1.42, T = exp(−0.2385·1.42 / 29.5^0.45) = exp(−0.0740) = 0.929; the O₂ A
+        // band at air mass 1: x = 3, T = exp(−4.23 / 357.8^0.45) = exp(−0.300) = 0.741.
+        let tw = water_transmittance(1.0, 1.42);
+        assert!(
+            (tw - (-0.2385f64 * 1.42 / (1.0f64 + 20.07 * 1.42).powf(0.45)).exp()).abs() < 1e-12
+        );
+        assert!((tw - 0.929).abs() < 1e-3, "{tw}");
+        let tg = mixed_gas_transmittance(3.0, 1.0);
+        assert!((tg - 0.741).abs() < 1e-3, "{tg}");
+        // Saturation: doubling the path less than squares the transmittance.
+        assert!(mixed_gas_transmittance(3.0, 2.0) > tg * tg);
+        assert_eq!(water_transmittance(0.0, 5.0), 1.0);
+        assert_eq!(water_transmittance(1.0, -1.0), 1.0);
+    }
+}

@@ -16,7 +16,10 @@ import numpy as np
 import miepython
 from scipy.optimize import least_squares
 
-# component: (r_mod µm, σ, refractive index at 550 nm) — OPAC Table 1a, dry (0 % RH).
+# component: (r_mod µm, σ, refractive index at 550 nm) — OPAC, dry (0 % RH). r_mod and σ checked
+# against BAMS98 Table 1c as https://geisa.aeris-data.fr/opac reproduces it; the continental
+# number densities against OPAC's defaults in the ALG manual (Zenodo 3555575); the refractive
+# indices not checked (no readable source found).
 COMPONENTS = {
     "inso": (0.471, 2.51, 1.53 - 0.008j),
     "waso": (0.0212, 2.24, 1.53 - 0.006j),

@@ -200,11 +200,15 @@ def write_doc(doc, rows, res, kp, models, twilight, disort_results, extra):
         "ratio is flat, ×1.7–2.2 from +4° to −8°, and −6° is within the AMS Glossary's "
         "clear-sky range.",
         "",
-        "What is left (×1.7–2.2) is not in the radiative transfer. Pseudo-spherical DISORT "
+        "What is left (×1.8–2.2) is not in the radiative transfer. Pseudo-spherical DISORT "
         "(16 streams, the direct beam through spherical shells) with the same inputs gives the "
         "same global illuminance from +30° down to +0.5° (crosses in the plot, ratios in the "
-        "target table): heliodon is 0–10 % above it, and +4° is already 1.8× the measured median "
-        "in DISORT too. Terms changed one at a time (ratios to the median at 0°, −2°, −4°, "
+        "table below): heliodon is within "
+        + (lambda r: f"{100*min(r):+.1f} to {100*max(r):+.1f} %")(
+            [v["ratio"] - 1 for v in res.get("low_sun_disort", {}).values()] or [0.0])
+        + " of it, and DISORT itself is "
+        + (f"{res['low_sun_disort']['4.0']['disort_lux'] / 2465:.2f}" if "4.0" in res.get("low_sun_disort", {}) else "?")
+        + "× the measured median at +4° (2465 lx; at sea level, the site is at 700 m). Terms changed one at a time (ratios to the median at 0°, −2°, −4°, "
         "−6°, table below): the aerosol barely matters, nor does the ground or the multiple "
         "scattering's treatment; ozone's Chappuis band is what keeps twilight as dark as it is "
         "(Iqbal's k_o at 600 nm is about 10 % below modern cross-sections, worth a few per cent "
@@ -273,7 +277,12 @@ def write_doc(doc, rows, res, kp, models, twilight, disort_results, extra):
                      zip(v["wavelength_nm"], v["model_t"], v["spectrl2_t"]) if w >= 680]
             lines.append(f"| {float(e):.0f}° | " + " | ".join(cells) +
                          f" | {v['red_model_w']:.1f}/{v['red_spectrl2_w']:.1f} |")
-        lines += ["", "(heliodon/SPECTRL2 in each cell.)"]
+        lines += ["", "(heliodon/SPECTRL2 in each cell.) "
+                  "At 760 nm heliodon's O₂ A band is deeper than SPECTRL2's output interpolated to "
+                  "760 nm (its own wavelengths straddle the band), while against ASTM G173 averaged "
+                  "over the grid sample's ±10 nm it is 0.998 (heliodon-atmosphere's G173 test); "
+                  "missing on heliodon's side, as in Iqbal's tables: the O₂ B band at 687 nm and "
+                  "the 810–830 nm water band, which SPECTRL2 has (heliodon 5–19 % more there)."]
     other = doc.parent.parent / "bench" / "validation" / "out" / "results_aerosol=cs.json"
     if not extra and other.exists():
         import json

@@ -7,7 +7,14 @@
 //! | aerosol optical depth τ₅₅₀, Ångström α | –, – | 0..=5, 0..=3 | the atmosphere's own parameters |
 //! | visibility V | km | 1..=300 | Koschmieder: `β_ext(550) = 3.912 / V`, minus the sea-level Rayleigh extinction 0.0116 km⁻¹ (Bucholtz 1995), times the aerosol scale height (the atmosphere's 1.2 km) |
 //! | Preetham turbidity T (Preetham & Hosek–Wilkie's) | – | 1..=20 | `β = 0.046 08 T − 0.045 86` at 1 µm (Preetham et al. 1999 App. A.6), `τ₅₅₀ = β · 0.55^(−α)` |
-//! | Linke turbidity T_L (air mass 2) | – | 2..=10 | Ineichen 2008 (Solar Energy 82, 1095, eq. 4): `T_L = 3.91 τ₅₅₀ e^{0.689 p/p₀} + 0.376 ln w + 2 + 0.54 p/p₀ − 0.5 (p/p₀)² + 0.16 (p/p₀)³`, at sea level |
+//! | Linke turbidity T_L (air mass 2) | – | 2..=10 | Ineichen 2008 (*Conversion function between the Linke turbidity and the atmospheric water vapor and aerosol content*, Solar Energy 82, 1095): `T_L = 3.91 τ₅₅₀ e^{0.689 p₀/p} + 0.376 ln w + 2 + 0.54 p₀/p − 0.5 (p₀/p)² + 0.16 (p₀/p)³`, at sea level (p₀/p = 1) |
+//!
+//! The Linke coefficients were entered from memory and then checked against an independent
+//! implementation of Ineichen's function (A. Laguarda's `TL_de_var_atm.py` in the
+//! francomozo/deepCloud repository), which has the same terms with the pressure ratio p₀/p;
+//! it then multiplies the result by 0.8662, a conversion between two definitions of the
+//! air-mass-2 Linke turbidity that we have not verified: heliodon's `linke_turbidity` is the
+//! function as Ineichen gives it, without that factor.
 //!
 //! Preetham's T and Linke's T_L are different scales (Preetham's T = 3 is τ₅₅₀ = 0.20, a
 //! T_L of 3.9): [`Haze::preetham_turbidity`] is what the Preetham and Hosek–Wilkie models take,
@@ -223,12 +230,12 @@ impl Haze {
     }
 }
 
-/// `3.91 e^{0.689}`: Ineichen 2008 eq. 4's τ₅₅₀ coefficient at sea level.
+/// `3.91 e^{0.689}`: Ineichen 2008's τ₅₅₀ coefficient at sea level.
 fn linke_slope() -> f64 {
     3.91 * 0.689f64.exp()
 }
 
-/// Ineichen 2008 eq. 4's water and pressure terms at sea level.
+/// Ineichen 2008's water and pressure terms at sea level.
 fn linke_offset(water_cm: f64) -> f64 {
     0.376 * water_cm.ln() + 2.0 + 0.54 - 0.5 + 0.16
 }

@@ -98,9 +98,14 @@ impl AerosolPhase {
 }
 
 /// The OPAC standard aerosol types (Hess, Koepke & Schult 1998, *Optical Properties of
-/// Aerosols and Clouds: The Software Package OPAC*, BAMS 79(5), Tables 1a and 4: lognormal
-/// components, dry, and their number densities per type), their Mie phase function at 550 nm
-/// fitted by a double Henyey–Greenstein (`bench/validation/aerosol_mie.py`, miepython).
+/// Aerosols and Clouds: The Software Package OPAC*, BAMS 79(5), 831: lognormal components,
+/// dry, and their number densities per type), their Mie phase function at 550 nm fitted by a
+/// double Henyey–Greenstein (`bench/validation/aerosol_mie.py`, miepython). Checked: the
+/// components' σ and number mode radii against BAMS98's Table 1c as GEISA's OPAC page
+/// (geisa.aeris-data.fr/opac) reproduces it, and the continental-average number densities
+/// (water-soluble 7000, insoluble 0.4, soot 8300 cm⁻³) against OPAC's defaults as the ALG
+/// tool's manual (Zenodo 3555575) lists them; the 550 nm refractive indices were not found
+/// in a source we could read and remain as entered. The types are dry (0 % humidity).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum AerosolType {
     /// Continental average (water-soluble, insoluble, soot).

@@ -83,6 +83,69 @@ pub fn mixed_gas_transmittance(k_g: f64, air_mass: f64) -> f64 {
     (-1.41 * x / (1.0 + 118.93 * x).powf(0.45)).exp()
 }
 
+/// Leckner's transmittances of the bands on the wavelength grid, tabulated against the
+/// logarithm of the absorber path so that a ray march pays one logarithm per step for all
+/// bands instead of a power and an exponential per band (the table build measured 1.5× slower
+/// with the formulas in the inner loop). Nodes every 0.5 % in the path from 10⁻⁶ to 10³ (cm
+/// of water, or air masses), linear interpolation in the log: within 10⁻⁵ of the formulas.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct BandTables {
+    /// `(wavelength index, T at each node)` of the water vapour bands.
+    water: Vec<(usize, Vec<f64>)>,
+    /// The same for the mixed-gas (O₂) bands.
+    mixed: Vec<(usize, Vec<f64>)>,
+}
+
+const PATH_MIN: f64 = 1e-6;
+const PATH_MAX: f64 = 1e3;
+const NODES: usize = 4000;
+
+/// Node coordinate of `path` (> 0), clamped to the table.
+#[inline]
+fn node_of(path: f64) -> (usize, f64) {
+    let x = (path.max(PATH_MIN).ln() - PATH_MIN.ln()) / (PATH_MAX.ln() - PATH_MIN.ln())
+        * (NODES - 1) as f64;
+    let x = x.min((NODES - 1) as f64 - 1e-9);
+    let i = x as usize;
+    (i, x - i as f64)
+}
+
+fn path_of(node: usize) -> f64 {
+    (PATH_MIN.ln() + (PATH_MAX.ln() - PATH_MIN.ln()) * node as f64 / (NODES - 1) as f64).exp()
+}
+
+impl BandTables {
+    /// The tables for the bands with `k_wa[i] > 0` or `k_g[i] > 0`.
+    pub fn new(k_wa: &[f64], k_g: &[f64]) -> Self {
+        let tabulate = |k: &[f64], f: fn(f64, f64) -> f64| {
+            k.iter()
+                .enumerate()
+                .filter(|(_, &k)| k > 0.0)
+                .map(|(i, &k)| (i, (0..NODES).map(|n| f(k, path_of(n))).collect()))
+                .collect()
+        };
+        BandTables {
+            water: tabulate(k_wa, water_transmittance),
+            mixed: tabulate(k_g, mixed_gas_transmittance),
+        }
+    }
+
+    /// Multiplies `t` by the band transmittances of `water_cm` of precipitable water and
+    /// `air_mass` air masses (a zero path transmits everything).
+    #[inline]
+    pub fn apply(&self, t: &mut [f64], water_cm: f64, air_mass: f64) {
+        for (bands, path) in [(&self.water, water_cm), (&self.mixed, air_mass)] {
+            if path <= 0.0 || bands.is_empty() {
+                continue;
+            }
+            let (n, f) = node_of(path);
+            for (i, table) in bands {
+                t[*i] *= table[n] + f * (table[n + 1] - table[n]);
+            }
+        }
+    }
+}
+
 /// Relative water vapour density (1 at the ground) at `altitude_m`.
 #[inline]
 pub fn relative_water_density(altitude_m: f64) -> f64 {
@@ -103,6 +166,32 @@ mod tests {
         assert_eq!(water_coefficient_per_cm(820.0).unwrap(), 0.0);
         assert_eq!(mixed_gas_coefficient(760.0).unwrap(), 3.0);
         assert_eq!(mixed_gas_coefficient(700.0).unwrap(), 0.0);
+    }
+
+    #[test]
+    fn the_tables_follow_the_formulas() {
+        let tables = BandTables::new(&[0.0, 1.0, 0.024], &[3.0, 0.0, 0.0]);
+        for (w, m) in [
+            (1e-4, 0.5),
+            (0.3, 1.0),
+            (1.42, 2.0),
+            (20.0, 38.0),
+            (300.0, 600.0),
+        ] {
+            let mut t = [1.0; 3];
+            tables.apply(&mut t, w, m);
+            let exact = [
+                mixed_gas_transmittance(3.0, m),
+                water_transmittance(1.0, w),
+                water_transmittance(0.024, w),
+            ];
+            for (a, b) in t.iter().zip(exact) {
+                assert!((a - b).abs() < 1e-5, "{w} {m}: {a} vs {b}");
+            }
+        }
+        let mut t = [1.0; 3];
+        tables.apply(&mut t, 0.0, 0.0);
+        assert_eq!(t, [1.0; 3]);
     }
 
     #[test]

@@ -33,8 +33,8 @@ pub(crate) struct Medium {
     /// Fraction of each aerosol scattering that the multiple scattering counts as
     /// unscattered ([`MultipleScattering::Similarity`]: the mean cosine of the phase function).
     pub ms_forward_fraction: f64,
-    /// Wavelength indices of the absorption bands with their `(k_wa, k_g)` ([`gases`]).
-    gas_bands: Vec<(usize, f64, f64)>,
+    /// The water vapour and O₂ band transmittances ([`gases`]).
+    gas_bands: gases::BandTables,
     /// Precipitable water `w` from sea level, cm, per metre of the water density's column.
     water_cm_per_column_m: f64,
     /// Column (m) of the relative air density from sea level to the top, which makes a
@@ -58,14 +58,13 @@ impl Medium {
             mie::angstrom_optical_depth(a.optical_depth_550, a.angstrom_exponent, wavelength_nm(i))
                 / a.scale_height_m
         });
-        let mut gas_bands = Vec::new();
+        let mut k_wa = [0.0; WAVELENGTH_COUNT];
+        let mut k_g = [0.0; WAVELENGTH_COUNT];
         for i in 0..WAVELENGTH_COUNT {
-            let k_wa = gases::water_coefficient_per_cm(wavelength_nm(i))?;
-            let k_g = gases::mixed_gas_coefficient(wavelength_nm(i))?;
-            if k_wa > 0.0 || k_g > 0.0 {
-                gas_bands.push((i, k_wa, k_g));
-            }
+            k_wa[i] = gases::water_coefficient_per_cm(wavelength_nm(i))?;
+            k_g[i] = gases::mixed_gas_coefficient(wavelength_nm(i))?;
         }
+        let gas_bands = gases::BandTables::new(&k_wa, &k_g);
         let thickness = config.top_radius_m - config.ground_radius_m;
         let air_at = |h: f64| match config.air_profile {
             AirProfile::UsStandard1976 => rayleigh::us_standard_1976_relative_density(h),
@@ -164,12 +163,11 @@ impl Medium {
         air_column_m: f64,
         water_column_m: f64,
     ) {
-        let air_mass = air_column_m / self.air_vertical_column_m;
-        let water_cm = water_column_m * self.water_cm_per_column_m;
-        for &(i, k_wa, k_g) in &self.gas_bands {
-            t[i] *= gases::water_transmittance(k_wa, water_cm)
-                * gases::mixed_gas_transmittance(k_g, air_mass);
-        }
+        self.gas_bands.apply(
+            t,
+            water_column_m * self.water_cm_per_column_m,
+            air_column_m / self.air_vertical_column_m,
+        );
     }
 
     /// Spectral optical depth of a path with the column integrals `c` (m) of the three

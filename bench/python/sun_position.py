@@ -44,7 +44,21 @@ def main():
         ),
         args.repeat,
     )
+    numba_s = None
+    try:
+        import numba  # noqa: F401  (pvlib's how="numba" needs it)
+
+        pvlib.solarposition.spa_python(times[:10], lat, lon, delta_t=delta_t, how="numba")  # JIT
+        numba_s, _ = timed(
+            lambda: pvlib.solarposition.spa_python(
+                times, lat, lon, temperature=12, delta_t=delta_t, how="numba", numthreads=os.cpu_count()
+            ),
+            args.repeat,
+        )
+    except ImportError:
+        pass
     dz = float(np.max(np.abs(ours["zenith"].to_numpy() - ref["zenith"].to_numpy())))
+    de = float(np.max(np.abs(ours["equation_of_time"].to_numpy() - ref["equation_of_time"].to_numpy())))
     da = float(np.max(np.abs((ours["azimuth"].to_numpy() - ref["azimuth"].to_numpy() + 180) % 360 - 180)))
     report = {
         "timestamps": args.n,
@@ -52,8 +66,11 @@ def main():
         "heliodon_s": ours_s,
         "pvlib_spa_numpy_s": pvlib_s,
         "speedup": pvlib_s / ours_s,
+        "pvlib_spa_numba_s": numba_s,
+        "speedup_vs_numba": numba_s / ours_s if numba_s else None,
         "max_zenith_difference_deg": dz,
         "max_azimuth_difference_deg": da,
+        "max_equation_of_time_difference_min": de,
         "cores": os.cpu_count(),
         "load_1min_before": load_before,
         "load_1min_after": os.getloadavg()[0],

@@ -23,6 +23,7 @@ COLUMNS = (
     "elevation",
     "azimuth",
     "declination",
+    "equation_of_time",
 )
 
 
@@ -97,8 +98,13 @@ def position(
         float64 arrays of the broadcast shape. Columns (degrees): ``apparent_zenith``
         (refracted), ``zenith`` (true, topocentric), ``apparent_elevation``, ``elevation``
         (90° − the zeniths), ``azimuth`` (clockwise from North, [0, 360)),
-        ``declination`` (geocentric for SPA). pvlib's ``equation_of_time`` is not
-        computed yet.
+        ``declination`` (geocentric for SPA), and ``equation_of_time`` in **minutes**
+        (apparent minus mean solar time; SPA's E, Reda & Andreas 2004 eq. A.1, as pvlib;
+        the lecture's approximation with ``algorithm="lecture"``).
+
+    Speed: with SPA, the observer-independent part is computed on an hourly grid and
+    interpolated when the times are dense (heliodon_sky::sun::spa_batch, within 10⁻⁸° of
+    evaluating every time); sparse times or a ΔT per time are evaluated one by one.
 
     Raises:
         ValueError: an input out of range, NaT, or an unknown algorithm (the CLI's message).
@@ -113,10 +119,18 @@ def position(
         shape = np.broadcast_shapes(*(a.shape for a in arrays))
     except ValueError as err:
         raise ValueError(f"times, latitude, longitude and the rest do not broadcast: {err}")
-    flat = [np.ascontiguousarray(np.broadcast_to(a, shape).ravel()) for a in arrays]
-    flat = [flat[0].astype(np.int64)] + [a.astype(np.float64) for a in flat[1:]]
+    # Inputs of one value go to Rust as one value (no broadcast copy); the others flat.
+    flat = [
+        a.reshape(1) if a.size == 1 else np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(-1)
+        for a in arrays
+    ]
+    flat = [np.ascontiguousarray(flat[0], dtype=np.int64)] + [
+        np.ascontiguousarray(a, dtype=np.float64) for a in flat[1:]
+    ]
+    if flat[0].size == 1 and int(np.prod(shape)) != 1:
+        flat[0] = np.full(int(np.prod(shape)), flat[0][0], dtype=np.int64)
     dt = flat[6] if delta_t is not None else None
-    zenith, apparent_zenith, azimuth, declination = _heliodon.sun_position(
+    zenith, apparent_zenith, azimuth, declination, eot = _heliodon.sun_position(
         flat[0], flat[1], flat[2], flat[3], flat[4], flat[5], dt, algorithm
     )
     columns = {
@@ -126,6 +140,7 @@ def position(
         "elevation": 90.0 - zenith,
         "azimuth": azimuth,
         "declination": declination,
+        "equation_of_time": eot,
     }
     columns = {k: v.reshape(shape) for k, v in columns.items()}
     if index is not None:
@@ -173,4 +188,44 @@ def times(
     report = _heliodon.sun_times(text, float(latitude), float(longitude), utc_offset, float(elevation))
     return {
         k: (_dt.datetime.fromisoformat(v) if isinstance(v, str) else v) for k, v in report.items()
+    }
+
+
+def position_lecture(day: Any, solar_time: Any, latitude: Any) -> Dict[str, np.ndarray]:
+    """The lecture's sun position from the day of the year and the local solar time.
+
+    Preetham, Shirley & Smits 1999, App. A.6 (the source lecture's formulas):
+    declination ``δ = 0.4093 sin(2π(J − 81)/368)``, then the hour angle ``π t/12`` and the
+    spherical triangle (heliodon_sky::sun::lecture::position_solar_time). Good to about a
+    degree; no refraction in ``zenith``.
+
+    Args:
+        day: ordinal day J, 1 … 366 (integer; scalar or array).
+        solar_time: local apparent solar time t, hours in [0, 24) (12 = solar noon).
+        latitude: degrees north, in [−90, 90].
+        All three broadcast.
+
+    Returns:
+        A dict of float64 arrays of the broadcast shape: ``zenith``, ``elevation``,
+        ``azimuth`` (clockwise from North) and ``declination``, degrees.
+
+    Raises:
+        ValueError: a day, solar time or latitude out of range (the CLI's message).
+    """
+    d, t, la = np.broadcast_arrays(np.asarray(day), np.asarray(solar_time), np.asarray(latitude))
+    shape = d.shape
+    if d.dtype.kind == "f":
+        if not np.all(np.isfinite(d)) or np.any(d != np.round(d)):
+            raise ValueError("day must hold whole ordinal days (1 … 366)")
+    elif d.dtype.kind not in "iu":
+        raise ValueError(f"day must hold integers, not {d.dtype}")
+    flat = lambda a, dtype: np.ascontiguousarray(a.reshape(-1), dtype=dtype)
+    zenith, azimuth, declination = _heliodon.sun_position_lecture(
+        flat(d, np.int64), flat(t, np.float64), flat(la, np.float64)
+    )
+    return {
+        "zenith": zenith.reshape(shape),
+        "elevation": 90.0 - zenith.reshape(shape),
+        "azimuth": azimuth.reshape(shape),
+        "declination": declination.reshape(shape),
     }

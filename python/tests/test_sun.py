@@ -147,3 +147,44 @@ def test_sun_times_bad_input_has_the_cli_message(cli):
     with pytest.raises(ValueError) as err:
         heliodon.sun.times("2026-03-20", 95.0, 0.0)
     assert out.stderr.strip() == f"heliodon: {err.value}"
+
+
+def test_dense_times_on_the_grid_match_pvlib_including_equation_of_time():
+    # Two days of 20-second steps at one place: dense enough for heliodon's hourly grid
+    # (heliodon_sky::sun::spa_batch); every column pvlib has, equation_of_time in minutes.
+    times = pd.date_range("2031-03-19", periods=2 * 4320, freq="20s", tz="UTC")
+    ours = heliodon.sun.position(times, -33.86, 151.21, elevation=40.0, delta_t=70.0)
+    ref = pvlib.solarposition.spa_python(
+        times, -33.86, 151.21, altitude=40.0, temperature=12, delta_t=70.0, how="numpy"
+    )
+    for column in ("zenith", "elevation"):
+        assert np.max(np.abs(ours[column] - ref[column])) <= TOLERANCE_DEG, column
+    assert np.max(angle_difference(ours["azimuth"], ref["azimuth"])) <= TOLERANCE_DEG
+    up = ref["apparent_elevation"] > 1.0
+    assert np.max(np.abs(ours["apparent_zenith"][up] - ref["apparent_zenith"][up])) <= TOLERANCE_DEG
+    # 1e-4° of the sun's hour angle is 2.4e-5 minutes of time.
+    assert np.max(np.abs(ours["equation_of_time"] - ref["equation_of_time"])) <= 1e-4
+
+
+def test_equation_of_time_matches_pvlib_on_random_times():
+    times, lat, lon, _ = random_sites(50, seed=12)
+    ours = heliodon.sun.position(times, lat, lon, delta_t=67.0)
+    ref = pvlib.solarposition.spa_python(times, lat, lon, delta_t=67.0, how="numpy")
+    assert np.max(np.abs(ours["equation_of_time"].to_numpy() - ref["equation_of_time"].to_numpy())) <= 1e-4
+    assert list(ours.columns) == list(heliodon.sun.COLUMNS)
+
+
+def test_position_lecture_is_the_lectures_formula():
+    # Preetham et al. 1999, App. A.6: at solar noon the zenith is |latitude − δ| with
+    # δ = 0.4093 sin(2π(J − 81)/368) rad; the sun is due south north of the tropics.
+    day = np.arange(1, 366, 30)
+    p = heliodon.sun.position_lecture(day, 12.0, 52.0)
+    delta = np.degrees(0.4093 * np.sin(2 * np.pi * (day - 81) / 368))
+    assert np.allclose(p["declination"], delta, atol=1e-9)
+    assert np.allclose(p["zenith"], 52.0 - delta, atol=1e-9)
+    assert np.allclose(p["azimuth"], 180.0, atol=1e-6)
+    # Broadcasting: days × solar times.
+    grid = heliodon.sun.position_lecture(day[:, None], np.linspace(6, 18, 5), 52.0)
+    assert grid["zenith"].shape == (len(day), 5)
+    with pytest.raises(ValueError, match="366"):
+        heliodon.sun.position_lecture(400, 12.0, 52.0)

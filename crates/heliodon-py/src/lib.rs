@@ -17,6 +17,7 @@ use heliodon_image::{
     ImageError, Limits, Operator, RgbImage, ToneMapper,
 };
 use heliodon_sky::atmosphere::AtmosphereOverrides;
+use heliodon_sky::sun::spa_batch::{self, DeltaT};
 use heliodon_sky::sun::{default_delta_t_s, position, Algorithm, Observer};
 use heliodon_sky::{SkyModel, SkyModelKind, SkyParams};
 use numpy::ndarray::{Array2, Array3};
@@ -58,45 +59,122 @@ fn utc_from_ns(ns: i64) -> Option<DateTime<FixedOffset>> {
     Some(DateTime::from_timestamp_nanos(ns).fixed_offset())
 }
 
-/// One sun position: (zenith, apparent zenith, azimuth, declination), degrees.
-type Angles = [f64; 4];
+/// One sun position: (zenith, apparent zenith, azimuth, declination, equation of time);
+/// angles in degrees, the equation of time in minutes.
+type Angles = [f64; 5];
 
-/// The sun's position at each time (ns since the epoch, UTC) for each observer, degrees.
-#[allow(clippy::too_many_arguments)]
+/// Element `i` of a per-timestamp input given either once (length 1) or per timestamp.
+fn nth(values: &[f64], i: usize) -> f64 {
+    if values.len() == 1 {
+        values[0]
+    } else {
+        values[i]
+    }
+}
+
+/// The inputs of [`positions`]: each observer field once or per timestamp.
+struct Observers<'a> {
+    latitude: &'a [f64],
+    longitude: &'a [f64],
+    elevation: &'a [f64],
+    pressure: &'a [f64],
+    temperature: &'a [f64],
+}
+
+impl Observers<'_> {
+    fn at(&self, i: usize) -> Result<Observer, heliodon_sky::sun::SunError> {
+        Observer::new(
+            nth(self.latitude, i).to_radians(),
+            nth(self.longitude, i).to_radians(),
+        )?
+        .with_elevation_m(nth(self.elevation, i))?
+        .with_pressure_hpa(nth(self.pressure, i))?
+        .with_temperature_c(nth(self.temperature, i))
+    }
+}
+
+/// The sun's position at each time (ns since the epoch, UTC) for each observer. SPA goes
+/// through `heliodon_sky::sun::spa_batch` (the observer-independent part on an hourly grid
+/// when the times are dense); the lecture's formulas are evaluated per time.
 fn positions(
     times_ns: &[i64],
-    latitude: &[f64],
-    longitude: &[f64],
-    elevation: &[f64],
-    pressure: &[f64],
-    temperature: &[f64],
+    observers: &Observers<'_>,
     delta_t: Option<&[f64]>,
     algorithm: Algorithm,
 ) -> Result<Vec<Angles>, String> {
-    (0..times_ns.len())
-        .into_par_iter()
-        .map(|i| {
-            let time =
-                utc_from_ns(times_ns[i]).ok_or_else(|| format!("times[{i}] is NaT (no time)"))?;
-            let observer = Observer::new(latitude[i].to_radians(), longitude[i].to_radians())
-                .and_then(|o| o.with_elevation_m(elevation[i]))
-                .and_then(|o| o.with_pressure_hpa(pressure[i]))
-                .and_then(|o| o.with_temperature_c(temperature[i]))
-                .map_err(|e| e.to_string())?;
-            let dt = delta_t.map_or_else(|| default_delta_t_s(time), |d| d[i]);
-            let sun = position(algorithm, &observer, time, dt).map_err(|e| e.to_string())?;
-            Ok([
-                sun.zenith.to_degrees(),
-                sun.apparent_zenith.to_degrees(),
-                sun.azimuth.to_degrees(),
-                sun.declination.to_degrees(),
-            ])
-        })
-        .collect()
+    let nat = |i: usize| format!("times[{i}] is NaT (no time)");
+    if let Some(i) = times_ns.iter().position(|&t| t == i64::MIN) {
+        return Err(nat(i));
+    }
+    match algorithm {
+        Algorithm::Spa => {
+            let jds: Vec<f64> = times_ns
+                .par_iter()
+                .map(|&t| spa_batch::julian_date_from_unix_ns(t))
+                .collect();
+            let delta_t = match delta_t {
+                None => DeltaT::Estimated,
+                Some([one]) => DeltaT::Constant(*one),
+                Some(each) => DeltaT::PerTime(each),
+            };
+            // Contiguous chunks, a few per thread: each builds the grid its times need.
+            let chunk = jds
+                .len()
+                .div_ceil(4 * rayon::current_num_threads())
+                .max(4096);
+            let batch = jds
+                .par_chunks(chunk)
+                .enumerate()
+                .map(|(c, part)| {
+                    let offset = c * chunk;
+                    let delta_t = match delta_t {
+                        DeltaT::PerTime(each) => {
+                            DeltaT::PerTime(&each[offset..offset + part.len()])
+                        }
+                        other => other,
+                    };
+                    spa_batch::positions(part, delta_t, |i| observers.at(offset + i))
+                        .map_err(|(_, e)| e.to_string())
+                })
+                .collect::<Result<Vec<_>, String>>()?;
+            Ok(batch
+                .into_par_iter()
+                .flatten()
+                .map(|b| {
+                    let p = b.position;
+                    [
+                        p.zenith.to_degrees(),
+                        p.apparent_zenith.to_degrees(),
+                        p.azimuth.to_degrees(),
+                        p.declination.to_degrees(),
+                        b.equation_of_time_min,
+                    ]
+                })
+                .collect())
+        }
+        Algorithm::Lecture => (0..times_ns.len())
+            .into_par_iter()
+            .map(|i| {
+                let time = utc_from_ns(times_ns[i]).ok_or_else(|| nat(i))?;
+                let observer = observers.at(i).map_err(|e| e.to_string())?;
+                let dt = delta_t.map_or_else(|| default_delta_t_s(time), |d| nth(d, i));
+                let sun = position(algorithm, &observer, time, dt).map_err(|e| e.to_string())?;
+                let day = heliodon_sky::sun::solar_time::ordinal_day(time.naive_utc());
+                let eot_h = heliodon_sky::sun::solar_time::equation_of_time_h(day);
+                Ok([
+                    sun.zenith.to_degrees(),
+                    sun.apparent_zenith.to_degrees(),
+                    sun.azimuth.to_degrees(),
+                    sun.declination.to_degrees(),
+                    eot_h * 60.0,
+                ])
+            })
+            .collect(),
+    }
 }
 
-/// Sun positions for flat, equally long arrays: returns (zenith, apparent_zenith, azimuth,
-/// declination) in degrees.
+/// Sun positions for N times and observer fields each of length 1 or N: returns (zenith,
+/// apparent_zenith, azimuth, declination) in degrees and the equation of time in minutes.
 #[pyfunction]
 #[pyo3(signature = (times_ns, latitude, longitude, elevation, pressure, temperature, delta_t, algorithm))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
@@ -115,26 +193,28 @@ fn sun_position<'py>(
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
 )> {
     let algorithm: Algorithm = algorithm.parse().map_err(value_error)?;
     let n = times_ns.len();
     let inputs = [&latitude, &longitude, &elevation, &pressure, &temperature];
-    if inputs.iter().any(|a| a.len() != n) || delta_t.as_ref().is_some_and(|d| d.len() != n) {
-        return Err(value_error("sun_position: arrays of different lengths"));
+    let fits = |len: usize| len == 1 || len == n;
+    if inputs.iter().any(|a| !fits(a.len())) || delta_t.as_ref().is_some_and(|d| !fits(d.len())) {
+        return Err(value_error(
+            "sun_position: inputs must have length 1 or the number of times",
+        ));
     }
-    let (t, la, lo) = (
-        times_ns.as_slice()?,
-        latitude.as_slice()?,
-        longitude.as_slice()?,
-    );
-    let (el, pr, te) = (
-        elevation.as_slice()?,
-        pressure.as_slice()?,
-        temperature.as_slice()?,
-    );
+    let observers = Observers {
+        latitude: latitude.as_slice()?,
+        longitude: longitude.as_slice()?,
+        elevation: elevation.as_slice()?,
+        pressure: pressure.as_slice()?,
+        temperature: temperature.as_slice()?,
+    };
+    let t = times_ns.as_slice()?;
     let dt = delta_t.as_ref().map(|d| d.as_slice()).transpose()?;
     let angles = py
-        .detach(|| positions(t, la, lo, el, pr, te, dt, algorithm))
+        .detach(|| positions(t, &observers, dt, algorithm))
         .map_err(value_error)?;
     let column = |k: usize| angles.iter().map(|a| a[k]).collect::<Vec<f64>>();
     Ok((
@@ -142,6 +222,68 @@ fn sun_position<'py>(
         column(1).into_pyarray(py),
         column(2).into_pyarray(py),
         column(3).into_pyarray(py),
+        column(4).into_pyarray(py),
+    ))
+}
+
+/// The lecture's sun position (Preetham et al. 1999, App. A.6) for ordinal days, local
+/// apparent solar times (h) and latitudes (degrees), each of length 1 or N: (zenith,
+/// azimuth, declination) in degrees.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn sun_position_lecture<'py>(
+    py: Python<'py>,
+    day: PyReadonlyArray1<'py, i64>,
+    solar_time: PyReadonlyArray1<'py, f64>,
+    latitude: PyReadonlyArray1<'py, f64>,
+) -> PyResult<(
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+)> {
+    let (d, t, la) = (
+        day.as_slice()?,
+        solar_time.as_slice()?,
+        latitude.as_slice()?,
+    );
+    let n = d.len().max(t.len()).max(la.len());
+    if [d.len(), t.len(), la.len()]
+        .iter()
+        .any(|&l| l != 1 && l != n)
+    {
+        return Err(value_error(
+            "position_lecture: day, solar_time and latitude do not broadcast",
+        ));
+    }
+    let pick = |v: &[f64], i: usize| if v.len() == 1 { v[0] } else { v[i] };
+    let angles = py
+        .detach(|| {
+            (0..n)
+                .into_par_iter()
+                .map(|i| {
+                    let day = if d.len() == 1 { d[0] } else { d[i] };
+                    // Negative days are refused as day 0 (the range check names [1, 366]).
+                    let day = u32::try_from(day.clamp(0, u32::MAX.into())).unwrap_or(0);
+                    let sun = heliodon_sky::sun::lecture::position_solar_time(
+                        pick(la, i).to_radians(),
+                        day,
+                        pick(t, i),
+                    )
+                    .map_err(|e| e.to_string())?;
+                    Ok([
+                        sun.zenith.to_degrees(),
+                        sun.azimuth.to_degrees(),
+                        sun.declination.to_degrees(),
+                    ])
+                })
+                .collect::<Result<Vec<[f64; 3]>, String>>()
+        })
+        .map_err(value_error)?;
+    let column = |k: usize| angles.iter().map(|a| a[k]).collect::<Vec<f64>>();
+    Ok((
+        column(0).into_pyarray(py),
+        column(1).into_pyarray(py),
+        column(2).into_pyarray(py),
     ))
 }
 
@@ -414,6 +556,7 @@ fn render<'py>(
 fn _heliodon(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(sun_position, m)?)?;
+    m.add_function(wrap_pyfunction!(sun_position_lecture, m)?)?;
     m.add_function(wrap_pyfunction!(sun_times, m)?)?;
     m.add_function(wrap_pyfunction!(sky_radiance, m)?)?;
     m.add_function(wrap_pyfunction!(image_read, m)?)?;

@@ -44,6 +44,7 @@ pub mod lecture;
 pub mod orientation;
 pub mod solar_time;
 pub mod spa;
+pub mod spa_batch;
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::fmt;

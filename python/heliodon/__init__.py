@@ -17,8 +17,8 @@ Errors: bad input raises :class:`ValueError` carrying the command line's one-lin
 file-system trouble raises :class:`OSError`.
 """
 
-from . import image, sky, sun
+from . import color, image, sky, sun
 from ._heliodon import __version__
 from ._render import Frame, render
 
-__all__ = ["Frame", "__version__", "image", "render", "sky", "sun"]
+__all__ = ["Frame", "__version__", "color", "image", "render", "sky", "sun"]

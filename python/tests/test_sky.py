@@ -55,3 +55,56 @@ def test_non_unit_direction_raises_value_error():
         sky.radiance(direction(30.0, 180.0), [[0.0, 1.0, 0.0], [0.0, 2.0, 0.0]])
     with pytest.raises(ValueError, match=r"shape \(N, 3\)"):
         sky.radiance(direction(30.0, 180.0), np.zeros((2, 2)))
+
+
+def test_render_equals_heliodon_sky_render(cli, tmp_path):
+    # The same bake as `heliodon sky render` (its linear EXR), with and without the sun.
+    sky = heliodon.sky.HosekWilkie(3.0, 0.2)
+    sun = direction(50.0, 135.0)
+    for projection, extra, with_sun in (("latlong", [], True), ("angular", ["--no-sun"], False)):
+        out = tmp_path / f"{projection}.exr"
+        subprocess.run(
+            [cli, "sky", "render", "--model", "hosek", "--turbidity", "3", "--albedo", "0.2",
+             "--sun-zenith", "50", "--sun-azimuth", "135", "--projection", projection,
+             "--width", "48", "-o", str(out), *extra],
+            check=True, capture_output=True,
+        )
+        expected, _ = heliodon.image.read(out)
+        ours = sky.render(sun, projection, 48, sun=with_sun)
+        assert ours.shape == expected.shape and ours.dtype == np.float32
+        np.testing.assert_array_equal(ours, expected)
+    assert sky.render(sun, "latlong", 48).shape == (24, 48, 3)
+    with pytest.raises(ValueError, match="projection"):
+        sky.render(sun, "mercator", 48)
+
+
+def test_luminance_and_spectra_agree_with_xyz():
+    sky = heliodon.sky.Preetham(3.0)
+    sun = direction(35.0, 170.0)
+    dirs = direction(np.array([0.0, 30.0, 60.0, 85.0]), np.array([0.0, 90.0, 170.0, 300.0]))
+    xyz = sky.xyz(sun, dirs)
+    np.testing.assert_array_equal(sky.luminance(sun, dirs), xyz[:, 1])
+    # A zenith sky of a few thousand cd/m² (clear day, sun 55° high).
+    assert 1000.0 < xyz[0, 1] < 20000.0
+    # The spectra integrated against the CIE observer give the model's own XYZ.
+    w = np.arange(360.0, 831.0)
+    spectra = sky.spectral_radiance(sun, dirs, w)
+    assert spectra.shape == (4, len(w)) and np.all(spectra >= 0)
+    np.testing.assert_allclose(heliodon.color.spectrum_to_xyz(w, spectra, absolute=True), xyz, rtol=2e-3)
+    # Linear Rec.709 of that XYZ is the radiance (clipped at 0).
+    rgb = np.maximum(heliodon.color.xyz_to_rec709(xyz / heliodon.color.K_M), 0)
+    np.testing.assert_allclose(sky.radiance(sun, dirs), rgb, rtol=1e-5)
+
+
+def test_the_sun_through_the_atmosphere():
+    sky = heliodon.sky.HosekWilkie(3.0, 0.2)
+    high, low = sky.sun(direction(20.0, 180.0)), sky.sun(direction(80.0, 180.0))
+    # Direct normal illuminance of a clear noon sun: about 80–110 klx; lower, redder at 10°.
+    assert 70_000 < high["illuminance_lux"] < 120_000
+    assert low["illuminance_lux"] < 0.6 * high["illuminance_lux"]
+    r, g, b = low["irradiance_rgb"]
+    assert r > b
+    # Irradiance = radiance × the disk's solid angle (6.8e-5 sr).
+    np.testing.assert_allclose(high["spectral_irradiance"], high["spectral_radiance"] * high["solid_angle_sr"])
+    assert 6.7e-5 < high["solid_angle_sr"] < 6.9e-5
+    assert 5_000 < high["diffuse_horizontal_illuminance_lux"] < 40_000

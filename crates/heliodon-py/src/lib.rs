@@ -9,27 +9,27 @@
 use std::path::Path;
 
 use chrono::{DateTime, FixedOffset};
-use glam::DVec3;
 use heliodon::place::{parse_date, parse_utc_offset};
 use heliodon::{Place, RenderOptions, Scene, SunEvent};
 use heliodon_image::{
     codec::{read_with, write, ReadOptions, WriteOptions},
     ImageError, Limits, Operator, RgbImage, ToneMapper,
 };
-use heliodon_sky::atmosphere::AtmosphereOverrides;
 use heliodon_sky::sun::spa_batch::{self, DeltaT};
 use heliodon_sky::sun::{default_delta_t_s, position, Algorithm, Observer};
-use heliodon_sky::{SkyModel, SkyModelKind, SkyParams};
 use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1};
 use numpy::{PyReadonlyArray3, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
+mod color;
+mod sky;
+
 /// A `ValueError` carrying `message` unchanged (the CLI's one-line message).
-fn value_error(message: impl std::fmt::Display) -> PyErr {
+pub(crate) fn value_error(message: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(message.to_string())
 }
 
@@ -317,90 +317,11 @@ fn sun_times<'py>(
     Ok(report)
 }
 
-/// A unit vector from three components, or an error naming `what`.
-fn unit_vector(what: &str, v: [f64; 3]) -> Result<DVec3, String> {
-    let d = DVec3::from_array(v);
-    if !d.is_finite() || (d.length() - 1.0).abs() > 1e-3 {
-        return Err(format!(
-            "{what} ({}, {}, {}) is not a unit vector (|d| must be 1 ± 0.001)",
-            v[0], v[1], v[2]
-        ));
-    }
-    Ok(d.normalize())
-}
-
-/// Builds a sky model by name for a sun direction and its parameters.
-fn build_sky(
-    model: &str,
-    sun: [f64; 3],
-    turbidity: f64,
-    albedo: f64,
-    overrides: AtmosphereOverrides,
-) -> Result<Box<dyn SkyModel>, String> {
-    let kind: SkyModelKind = model
-        .parse()
-        .map_err(|e: heliodon_sky::SkyError| e.to_string())?;
-    let params = SkyParams {
-        sun_direction: unit_vector("sun direction", sun)?,
-        turbidity,
-        ground_albedo: albedo,
-    };
-    kind.build_with(&params, &overrides)
-        .map_err(|e| e.to_string())
-}
-
-/// Linear Rec.709 sky radiance (W·m⁻²·sr⁻¹, float32, (N, 3)) along N world-frame unit
-/// vectors, without the solar disk.
-#[pyfunction]
-#[pyo3(signature = (model, sun, directions, turbidity, albedo, aod=None, angstrom=None, ozone_du=None, altitude_m=None))]
-#[allow(clippy::too_many_arguments)]
-fn sky_radiance<'py>(
-    py: Python<'py>,
-    model: &str,
-    sun: [f64; 3],
-    directions: PyReadonlyArray2<'py, f64>,
-    turbidity: f64,
-    albedo: f64,
-    aod: Option<f64>,
-    angstrom: Option<f64>,
-    ozone_du: Option<f64>,
-    altitude_m: Option<f64>,
-) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    if directions.shape()[1] != 3 {
-        return Err(value_error(format!(
-            "directions must have shape (N, 3), not {:?}",
-            directions.shape()
-        )));
-    }
-    let overrides = AtmosphereOverrides {
-        aerosol_optical_depth_550: aod,
-        angstrom_exponent: angstrom,
-        ozone_column_du: ozone_du,
-        observer_altitude_m: altitude_m,
-        ..AtmosphereOverrides::default()
-    };
-    let dirs = directions.as_slice()?;
-    let rgb = py
-        .detach(|| -> Result<Vec<f32>, String> {
-            let sky = build_sky(model, sun, turbidity, albedo, overrides)?;
-            let rows: Vec<[f32; 3]> = dirs
-                .par_chunks_exact(3)
-                .enumerate()
-                .map(|(i, d)| {
-                    let view = unit_vector(&format!("directions[{i}]"), [d[0], d[1], d[2]])?;
-                    Ok(sky.rgb_radiance(view).map(|c| c as f32))
-                })
-                .collect::<Result<_, String>>()?;
-            Ok(rows.into_iter().flatten().collect())
-        })
-        .map_err(value_error)?;
-    let n = rgb.len() / 3;
-    let array = Array2::from_shape_vec((n, 3), rgb).map_err(value_error)?;
-    Ok(array.into_pyarray(py))
-}
-
 /// An (H, W, 3) float32 array from an image.
-fn image_array<'py>(py: Python<'py>, image: RgbImage) -> PyResult<Bound<'py, PyArray3<f32>>> {
+pub(crate) fn image_array<'py>(
+    py: Python<'py>,
+    image: RgbImage,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let (w, h) = (image.width() as usize, image.height() as usize);
     let array = Array3::from_shape_vec((h, w, 3), image.into_vec()).map_err(value_error)?;
     Ok(array.into_pyarray(py))
@@ -558,7 +479,8 @@ fn _heliodon(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sun_position, m)?)?;
     m.add_function(wrap_pyfunction!(sun_position_lecture, m)?)?;
     m.add_function(wrap_pyfunction!(sun_times, m)?)?;
-    m.add_function(wrap_pyfunction!(sky_radiance, m)?)?;
+    sky::register(m)?;
+    color::register(m)?;
     m.add_function(wrap_pyfunction!(image_read, m)?)?;
     m.add_function(wrap_pyfunction!(image_write, m)?)?;
     m.add_function(wrap_pyfunction!(tonemap, m)?)?;

@@ -164,36 +164,67 @@ pub fn geocentric(jd: f64, delta_t_s: f64) -> Result<GeocentricSun, SunError> {
     })
 }
 
+/// The observer's terms of SPA's parallax that do not depend on time (Reda & Andreas 2004,
+/// eq. 34–36), kept for the next timestamp at the same place.
+#[derive(Debug, Clone, Copy)]
+struct Site {
+    observer: Observer,
+    sin_phi: f64,
+    cos_phi: f64,
+    x: f64,
+    y: f64,
+}
+
+impl Site {
+    fn new(observer: Observer) -> Self {
+        let phi = observer.latitude;
+        let u = (FLATTENING * phi.tan()).atan();
+        let height = observer.elevation_m / EARTH_RADIUS_M;
+        let (sin_phi, cos_phi) = phi.sin_cos();
+        Self {
+            observer,
+            sin_phi,
+            cos_phi,
+            x: u.cos() + height * cos_phi,
+            y: FLATTENING * u.sin() + height * sin_phi,
+        }
+    }
+
+    /// Eq. 11 (local hour angle), 37–40 (parallax), 41–46 (zenith and azimuth, here by
+    /// `atan2` of the local horizontal vector, which keeps its precision near the zenith),
+    /// 42–43 (refraction, [`super::refraction_rad`]).
+    fn position(&self, sun: &GeocentricSun) -> SunPosition {
+        let o = &self.observer;
+        let h = (sun.greenwich_hour_angle_deg + o.longitude.to_degrees()).to_radians();
+        let delta = sun.declination_deg.to_radians();
+        let sin_xi = (8.794 / (3600.0 * sun.radius_au)).to_radians().sin();
+        let (sin_delta, cos_delta) = delta.sin_cos();
+        let (sin_h, cos_h) = h.sin_cos();
+        let below = cos_delta - self.x * sin_xi * cos_h;
+        let delta_alpha = (-self.x * sin_xi * sin_h).atan2(below);
+        let delta_prime = ((sin_delta - self.y * sin_xi) * delta_alpha.cos()).atan2(below);
+        let h_prime = h - delta_alpha;
+        let (sin_d, cos_d) = delta_prime.sin_cos();
+        let (sin_hp, cos_hp) = h_prime.sin_cos();
+        let up = self.sin_phi * sin_d + self.cos_phi * cos_d * cos_hp;
+        let east = -cos_d * sin_hp;
+        let north = self.cos_phi * sin_d - self.sin_phi * cos_d * cos_hp;
+        let zenith = east.hypot(north).atan2(up);
+        SunPosition {
+            zenith,
+            apparent_zenith: apparent_zenith(zenith, o.pressure_hpa, o.temperature_c),
+            azimuth: wrap_azimuth(east.atan2(north)),
+            declination: delta,
+        }
+    }
+}
+
 /// The topocentric position for `observer` (already validated) from the geocentric
 /// quantities: Reda & Andreas 2004 eq. 11 (local hour angle), 33–40 (parallax), 41–46
-/// (zenith and azimuth, here by `atan2` of the local horizontal vector, which keeps its
-/// precision near the zenith), 42–43 (refraction, [`super::refraction_rad`]).
+/// (zenith and azimuth), 42–43 (refraction).
 #[must_use]
 pub fn topocentric(sun: &GeocentricSun, observer: &Observer) -> SunPosition {
-    let phi = observer.latitude;
-    let h = (sun.greenwich_hour_angle_deg + observer.longitude.to_degrees()).to_radians();
-    let delta = sun.declination_deg.to_radians();
-    let sin_xi = (8.794 / (3600.0 * sun.radius_au)).to_radians().sin();
-    let u = (FLATTENING * phi.tan()).atan();
-    let height = observer.elevation_m / EARTH_RADIUS_M;
-    let x = u.cos() + height * phi.cos();
-    let y = FLATTENING * u.sin() + height * phi.sin();
-    let delta_alpha = parallax_right_ascension(h, delta, sin_xi, x);
-    let delta_prime =
-        ((delta.sin() - y * sin_xi) * delta_alpha.cos()).atan2(delta.cos() - x * sin_xi * h.cos());
-    let h_prime = h - delta_alpha;
-    let (sin_phi, cos_phi) = phi.sin_cos();
-    let (sin_d, cos_d) = delta_prime.sin_cos();
-    let up = sin_phi * sin_d + cos_phi * cos_d * h_prime.cos();
-    let east = -cos_d * h_prime.sin();
-    let north = cos_phi * sin_d - sin_phi * cos_d * h_prime.cos();
-    let zenith = east.hypot(north).atan2(up);
-    SunPosition {
-        zenith,
-        apparent_zenith: apparent_zenith(zenith, observer.pressure_hpa, observer.temperature_c),
-        azimuth: wrap_azimuth(east.atan2(north)),
-        declination: delta,
-    }
+    Site::new(*observer).position(sun)
 }
 
 /// ΔT for a batch of timestamps.
@@ -335,17 +366,24 @@ where
         _ if jds.iter().any(|jd| !jd.is_finite()) => None,
         _ => Grid::needed(jds, jds.len() / 4).and_then(|index| Grid::build(index, delta_t).ok()),
     };
+    let mut site: Option<Site> = None;
     jds.iter()
         .enumerate()
         .map(|(i, &jd)| {
             let observer = observer(i).map_err(|e| (i, e))?;
-            observer.validate().map_err(|e| (i, e))?;
+            let here = match site {
+                Some(s) if s.observer == observer => s,
+                _ => {
+                    observer.validate().map_err(|e| (i, e))?;
+                    *site.insert(Site::new(observer))
+                }
+            };
             let sun = match &grid {
                 Some(grid) => grid.at(jd),
                 None => geocentric(jd, delta_t_at(delta_t, i, jd)).map_err(|e| (i, e))?,
             };
             Ok(BatchPosition {
-                position: topocentric(&sun, &observer),
+                position: here.position(&sun),
                 equation_of_time_min: sun.equation_of_time_min,
             })
         })

@@ -19,6 +19,6 @@ file-system trouble raises :class:`OSError`.
 
 from . import color, image, sky, sun
 from ._heliodon import __version__
-from ._render import Frame, render
+from ._render import Frame, Scene, render
 
-__all__ = ["Frame", "__version__", "color", "image", "render", "sky", "sun"]
+__all__ = ["Frame", "Scene", "__version__", "color", "image", "render", "sky", "sun"]

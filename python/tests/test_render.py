@@ -77,3 +77,114 @@ def test_bad_scene_raises_value_error_with_the_cli_message(cli, tmp_path):
         heliodon.render(SCENE, frame=3)
     with pytest.raises(FileNotFoundError):
         heliodon.render(os.path.join(str(tmp_path), "missing.toml"))
+
+
+DAY = SCENE.replace(
+    "[sun]\nzenith_deg = 40\nazimuth_deg = 200\n",
+    '[sun]\nlatitude_deg = 55.7858\nlongitude_deg = 12.5233\ntime = "2026-06-21T12:00:00+02:00"\n'
+    '[animation]\nstart = "2026-06-21T09:00:00+02:00"\nend = "2026-06-21T15:00:00+02:00"\nframes = 3\n',
+).replace('output = "frame.exr"', 'output = "day.exr"')
+
+
+def test_scene_from_a_path_a_dict_and_text_render_alike(scene_file):
+    from_path = heliodon.Scene(scene_file)
+    assert from_path.film["width"] == 24 and from_path.shapes[1]["type"] == "sphere"
+    from_dict = heliodon.Scene(from_path.data)
+    from_text = heliodon.Scene(SCENE)
+    frames = [s.render(spp=2, seed=3, progress=None).radiance for s in (from_path, from_dict, from_text)]
+    assert np.array_equal(frames[0], frames[1]) and np.array_equal(frames[0], frames[2])
+    assert np.array_equal(frames[0], heliodon.render(from_path.data, spp=2, seed=3).radiance)
+
+
+def test_editing_a_scene_changes_what_renders(cli, tmp_path):
+    scene = heliodon.Scene(SCENE)
+    before = scene.render(spp=2, seed=1)
+    scene.shapes[1]["translate"] = [0.6, 0.3, 0]
+    scene.shapes[1]["material"] = {"type": "diffuse", "reflectance": [0.9, 0.1, 0.1]}
+    scene.sky["turbidity"] = 6.0
+    scene.camera["look_at"] = [0.3, 0.3, 0]
+    scene.sun.update(zenith_deg=70.0)
+    after = scene.render(spp=2, seed=1)
+    assert not np.array_equal(before.radiance, after.radiance)
+    # The edited scene is the same scene as its TOML text run through the CLI, bit for bit.
+    path = tmp_path / "edited.toml"
+    path.write_text(scene.to_toml())
+    subprocess.run([cli, "render", str(path), "--spp", "2", "--seed", "1"], check=True, capture_output=True)
+    expected, _ = heliodon.image.read(tmp_path / "frame.exr")
+    assert np.array_equal(after.radiance, expected)
+    # Bad edits raise the scene file's message.
+    scene.film["width"] = 0
+    with pytest.raises(ValueError, match="width"):
+        scene.render()
+
+
+def test_render_sequence_equals_the_cli_frames(cli, tmp_path):
+    scene = heliodon.Scene(DAY, base=str(tmp_path))
+    times = scene.frames()
+    assert len(times) == 3 and times[0].startswith("2026-06-21T")
+    frames = scene.render_sequence(spp=2, seed=4)
+    assert [f.metadata["frame"] for f in frames] == [0, 1, 2]
+    assert [f.metadata["time"] for f in frames] == times
+    path = tmp_path / "day.toml"
+    path.write_text(DAY)
+    subprocess.run([cli, "render", str(path), "--spp", "2", "--seed", "4"], check=True, capture_output=True)
+    expected, _ = heliodon.image.read(tmp_path / "day_0002.exr")
+    assert np.array_equal(frames[2].radiance, expected)
+    assert not np.array_equal(frames[0].radiance, frames[2].radiance)
+
+
+def test_progress_callback_sees_every_row():
+    calls = []
+    heliodon.render(SCENE, spp=2, seed=1, progress=lambda done, total: calls.append((done, total)))
+    assert calls and calls[-1] == (16, 16)
+    assert all(a[0] <= b[0] for a, b in zip(calls, calls[1:]))
+    # An exception in the callback stops the render and propagates.
+    def fail(done, total):
+        raise RuntimeError("stop")
+    with pytest.raises(RuntimeError, match="stop"):
+        heliodon.render(SCENE.replace("spp = 2", "spp = 4000"), progress=fail)
+
+
+def test_two_threads_render_at_the_same_time():
+    # Each render reports progress from its own calling thread only while its worker runs.
+    # With the GIL released both renders are in flight at once, so the spans from first to
+    # last report of the two overlap. (With the GIL held through a call, the second render
+    # could not report before the first had returned: the spans would be disjoint.)
+    import threading
+    import time
+
+    big = SCENE.replace("width = 24", "width = 48").replace("height = 16", "height = 64")
+    log = {0: [], 1: []}
+
+    def work(k):
+        heliodon.render(big, spp=96, seed=k, threads=1,
+                        progress=lambda done, total: log[k].append(time.perf_counter()))
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in (0, 1)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(log[0]) > 2 and len(log[1]) > 2
+    # The last report of each is the final (total, total) after the worker ended.
+    spans = [(log[k][0], log[k][-2]) for k in (0, 1)]
+    assert spans[0][0] < spans[1][1] and spans[1][0] < spans[0][1], spans
+
+
+def test_ctrl_c_interrupts_a_render():
+    # A render of minutes in short rows (the unit the render stops at), SIGINT from a timer
+    # thread after 0.3 s: KeyboardInterrupt comes back long before the render could have
+    # finished (the bound is generous on purpose).
+    import signal
+    import threading
+    import time
+
+    huge = SCENE.replace("spp = 2", "spp = 300").replace("height = 16", "height = 8000")
+    timer = threading.Timer(0.3, signal.raise_signal, args=(signal.SIGINT,))
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        heliodon.render(huge, threads=1, progress=None)
+    assert time.perf_counter() - start < 20.0
+    # The module still renders afterwards.
+    assert heliodon.render(SCENE, spp=1).radiance.shape == (16, 24, 3)

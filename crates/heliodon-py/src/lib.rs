@@ -10,15 +10,15 @@ use std::path::Path;
 
 use chrono::{DateTime, FixedOffset};
 use heliodon::place::{parse_date, parse_utc_offset};
-use heliodon::{Place, RenderOptions, Scene, SunEvent};
+use heliodon::{Place, SunEvent};
 use heliodon_image::{
     codec::{read_with, write, ReadOptions, WriteOptions},
     ImageError, Limits, Operator, RgbImage, ToneMapper,
 };
 use heliodon_sky::sun::spa_batch::{self, DeltaT};
 use heliodon_sky::sun::{default_delta_t_s, position, Algorithm, Observer};
-use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1};
+use numpy::ndarray::Array3;
+use numpy::{IntoPyArray, PyArray1, PyArray3, PyReadonlyArray1};
 use numpy::{PyReadonlyArray3, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
@@ -26,6 +26,7 @@ use pyo3::types::PyDict;
 use rayon::prelude::*;
 
 mod color;
+mod render;
 mod sky;
 
 /// A `ValueError` carrying `message` unchanged (the CLI's one-line message).
@@ -34,7 +35,7 @@ pub(crate) fn value_error(message: impl std::fmt::Display) -> PyErr {
 }
 
 /// The facade's error: bad input → `ValueError`, a failure while working (files) → `OSError`.
-fn facade_error(err: heliodon::Error) -> PyErr {
+pub(crate) fn facade_error(err: heliodon::Error) -> PyErr {
     match err {
         heliodon::Error::Input(message) => PyValueError::new_err(message),
         heliodon::Error::Failed(message) => PyOSError::new_err(message),
@@ -398,80 +399,6 @@ fn tonemap<'py>(
     image_array(py, mapped)
 }
 
-/// Renders one frame of a scene (a file, or TOML text with relative paths resolved against
-/// `base`): (radiance (H, W, 3) float32 W·m⁻²·sr⁻¹, alpha (H, W) float32, metadata dict).
-#[pyfunction]
-#[pyo3(signature = (scene, is_path, base, frame=None, spp=None, seed=None, threads=None))]
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
-fn render<'py>(
-    py: Python<'py>,
-    scene: &str,
-    is_path: bool,
-    base: &str,
-    frame: Option<usize>,
-    spp: Option<u32>,
-    seed: Option<u64>,
-    threads: Option<usize>,
-) -> PyResult<(
-    Bound<'py, PyArray3<f32>>,
-    Bound<'py, PyArray2<f32>>,
-    Bound<'py, PyDict>,
-)> {
-    if let Some(n) = threads {
-        if n == 0 || n > 1024 {
-            return Err(value_error(format!("threads {n} is outside [1, 1024]")));
-        }
-    }
-    let result = py.detach(move || -> PyResult<_> {
-        let scene = if is_path {
-            Scene::load(scene)
-        } else {
-            Scene::from_toml_str(scene, base)
-        }
-        .map_err(facade_error)?;
-        let count = scene.frames().len();
-        let index = frame.unwrap_or(0);
-        if index >= count {
-            return Err(value_error(format!(
-                "frame {index} is outside the scene's {count} frame(s) [0, {}]",
-                count.saturating_sub(1)
-            )));
-        }
-        let options = RenderOptions {
-            spp,
-            seed,
-            ..RenderOptions::default()
-        };
-        let run = || scene.render_frame(index, &options).map_err(facade_error);
-        let frame = match threads {
-            Some(n) => rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| PyOSError::new_err(format!("thread pool: {e}")))?
-                .install(run)?,
-            None => run()?,
-        };
-        let settings = scene.settings(&options).map_err(facade_error)?;
-        Ok((frame, settings.spp, settings.seed))
-    })?;
-    let (frame, spp, seed) = result;
-    let metadata = PyDict::new(py);
-    metadata.set_item("frame", frame.info.index)?;
-    metadata.set_item("time", frame.info.time.map(|t| t.to_rfc3339()))?;
-    metadata.set_item("sun_direction", frame.sun_direction)?;
-    metadata.set_item("spp", spp)?;
-    metadata.set_item("seed", seed)?;
-    metadata.set_item("discarded_samples", frame.discarded_samples)?;
-    let (w, h) = (frame.alpha.width() as usize, frame.alpha.height() as usize);
-    let alpha: Vec<f32> = frame.alpha.data().iter().step_by(3).copied().collect();
-    let alpha = Array2::from_shape_vec((h, w), alpha).map_err(value_error)?;
-    Ok((
-        image_array(py, frame.radiance)?,
-        alpha.into_pyarray(py),
-        metadata,
-    ))
-}
-
 /// The compiled module; the `heliodon` package re-exports it with documentation.
 #[pymodule]
 fn _heliodon(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -484,6 +411,6 @@ fn _heliodon(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(image_read, m)?)?;
     m.add_function(wrap_pyfunction!(image_write, m)?)?;
     m.add_function(wrap_pyfunction!(tonemap, m)?)?;
-    m.add_function(wrap_pyfunction!(render, m)?)?;
+    render::register(m)?;
     Ok(())
 }

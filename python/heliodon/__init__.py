@@ -17,8 +17,8 @@ Errors: bad input raises :class:`ValueError` carrying the command line's one-lin
 file-system trouble raises :class:`OSError`.
 """
 
-from . import color, farm, image, sky, sun
+from . import color, envmap, farm, image, sky, sun
 from ._heliodon import __version__
 from ._render import Frame, Scene, render
 
-__all__ = ["Frame", "Scene", "__version__", "color", "farm", "image", "render", "sky", "sun"]
+__all__ = ["Frame", "Scene", "__version__", "color", "envmap", "farm", "image", "render", "sky", "sun"]

@@ -13,8 +13,8 @@ def test_farm_equals_a_single_process_run(tmp_path):
     scene = heliodon.Scene(DAY, base=str(tmp_path))
     local = scene.render_sequence(spp=2, seed=9, progress=None)
     # processes=False: the workers are threads of this process, talking TCP on 127.0.0.1
-    # (heliodon releases the GIL,
-    # so they render in parallel); a process cluster takes seconds to start on CI.
+    # (heliodon releases the GIL, so they render in parallel); a cluster of processes
+    # would take seconds to start on CI.
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
         dashboard_address=None,

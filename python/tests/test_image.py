@@ -83,3 +83,51 @@ def test_errors(tmp_path):
         heliodon.image.tonemap(sample_image(), "nope")
     with pytest.raises(ValueError, match="shape"):
         heliodon.image.write(tmp_path / "a.exr", np.zeros((2, 2, 4)))
+
+
+def _bracket(tmp_path):
+    # A synthetic scene (a horizontal ramp of radiance over 3 decades) photographed at three
+    # exposures by an sRGB camera: 8-bit codes of clip(L t).
+    x = np.linspace(-3, 0, 96)
+    radiance = np.repeat((10.0 ** x)[None, :, None], 48, axis=0) * np.array([1.0, 0.8, 0.6])
+    paths, times = [], [1.0, 8.0, 64.0]
+    for i, t in enumerate(times):
+        v = np.clip(radiance * t, 0, 1)
+        code = np.round(255 * np.where(v <= 0.0031308, 12.92 * v, 1.055 * v ** (1 / 2.4) - 0.055))
+        paths.append(tmp_path / f"b{i}.png")
+        heliodon.image.write(paths[-1], heliodon.image._srgb_eotf(code.astype(np.uint8)))
+    return paths, times, radiance
+
+
+def test_merge_equals_heliodon_merge(cli, tmp_path):
+    paths, times, radiance = _bracket(tmp_path)
+    out = tmp_path / "cli.exr"
+    subprocess.run([cli, "merge", *map(str, paths), "--times", ",".join(map(str, times)), "-o", str(out),
+                    "--save-response", str(tmp_path / "g.csv")], check=True, capture_output=True)
+    expected, _ = heliodon.image.read(out)
+    merged = heliodon.image.merge(paths, times)
+    np.testing.assert_array_equal(merged["radiance"], expected)
+    assert merged["response"].shape == (3, 256) and merged["method"] == "debevec1997"
+    # The recovered radiance is proportional to the scene's over the ramp (log-RMS < 0.1).
+    ratio = np.log(merged["radiance"][24, 8:-8] / radiance[24, 8:-8])
+    assert np.std(ratio) < 0.1
+    # Arrays of camera codes give the same merge as their files; a saved response reads back.
+    arrays = [(np.clip(np.round(_codes(p)), 0, 255)).astype(np.uint8) for p in paths]
+    np.testing.assert_array_equal(heliodon.image.merge(arrays, times)["radiance"], expected)
+    again = heliodon.image.merge(paths, times, response=tmp_path / "g.csv")
+    assert again["method"] == "file"
+    with pytest.raises(ValueError, match="domain"):
+        heliodon.image.merge(paths, times, domain="cubic")
+
+
+def _codes(path):
+    """The 8-bit codes of an sRGB PNG, from its linear read-back."""
+    v = heliodon.image.read(path)[0].astype(np.float64)
+    return 255 * np.where(v <= 0.0031308, 12.92 * v, 1.055 * v ** (1 / 2.4) - 0.055)
+
+
+def test_align_and_fuse(tmp_path):
+    paths, times, _ = _bracket(tmp_path)
+    assert heliodon.image.align(paths, times) == [(0, 0)] * 3
+    fused = heliodon.image.fuse(paths)
+    assert fused.shape == (48, 96, 3) and 0 <= fused.min() and fused.max() <= 1

@@ -26,6 +26,7 @@ use pyo3::types::PyDict;
 use rayon::prelude::*;
 
 mod color;
+mod hdr;
 mod render;
 mod sky;
 
@@ -329,7 +330,7 @@ pub(crate) fn image_array<'py>(
 }
 
 /// An image from an (H, W, 3) float32 array.
-fn array_image(array: &PyReadonlyArray3<'_, f32>) -> PyResult<RgbImage> {
+pub(crate) fn array_image(array: &PyReadonlyArray3<'_, f32>) -> PyResult<RgbImage> {
     let shape = array.shape();
     if shape[2] != 3 {
         return Err(value_error(format!(
@@ -408,6 +409,7 @@ fn _heliodon(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sun_times, m)?)?;
     sky::register(m)?;
     color::register(m)?;
+    hdr::register(m)?;
     m.add_function(wrap_pyfunction!(image_read, m)?)?;
     m.add_function(wrap_pyfunction!(image_write, m)?)?;
     m.add_function(wrap_pyfunction!(tonemap, m)?)?;

@@ -173,7 +173,9 @@ def times(
         elevation: observer height above sea level, m.
 
     Returns:
-        ``sunrise``, ``sunset`` (upper limb on the refracted horizon), ``solar_noon``,
+        ``sunrise``, ``sunset`` (upper limb on the refracted horizon), ``solar_noon`` (the
+        highest sun), ``transit`` (SPA's transit: the geocentric hour angle 0, as pvlib's
+        ``sun_rise_set_transit_spa``; within 30 s of solar noon),
         ``civil_dawn``/``civil_dusk`` (centre at −6°), ``nautical_…`` (−12°),
         ``astronomical_…`` (−18°): tz-aware datetimes at ``utc_offset`` rounded to the
         second (as ``heliodon sun times --json``), or None where the day lacks the event;

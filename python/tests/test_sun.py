@@ -129,7 +129,8 @@ def test_sun_times_equal_the_cli(cli):
     out = subprocess.run([cli, "sun", "times", *args, "--json"], check=True, capture_output=True, text=True)
     expected = json.loads(out.stdout)
     ours = heliodon.sun.times("2026-03-20", 55.7858, 12.5233, "+01:00")
-    assert set(ours) == set(expected)
+    # Every key of the CLI's report, plus SPA's transit (which the CLI does not print).
+    assert set(ours) == set(expected) | {"transit"}
     for key, value in expected.items():
         if isinstance(ours[key], dt.datetime):
             assert ours[key].isoformat() == dt.datetime.fromisoformat(value).isoformat(), key
@@ -188,3 +189,15 @@ def test_position_lecture_is_the_lectures_formula():
     assert grid["zenith"].shape == (len(day), 5)
     with pytest.raises(ValueError, match="366"):
         heliodon.sun.position_lecture(400, 12.0, 52.0)
+
+
+def test_sun_times_transit_matches_pvlib_spa():
+    # pvlib's sun_rise_set_transit_spa (SPA Appendix A.2); ours rounds to the second.
+    for date, lat, lon, offset, tz in [("2026-06-21", 55.7858, 12.5233, "+02:00", "Etc/GMT-2"),
+                                       ("2003-10-17", 39.742476, -105.1786, "-07:00", "Etc/GMT+7"),
+                                       ("2030-01-05", -33.86, 151.21, "+11:00", "Etc/GMT-11")]:
+        ours = heliodon.sun.times(date, lat, lon, offset)["transit"]
+        ref = pvlib.solarposition.sun_rise_set_transit_spa(
+            pd.DatetimeIndex([date], tz=tz), lat, lon, delta_t=None
+        )["transit"].iloc[0]
+        assert abs((pd.Timestamp(ours) - ref).total_seconds()) <= 2.0, (date, ours, ref)

@@ -314,6 +314,19 @@ fn sun_times<'py>(
         let when = times.get(event).map(|t| t.round_subsecs(0).to_rfc3339());
         report.set_item(event.name(), when)?;
     }
+    // SPA's transit (H = 0), from local mean noon, with the ΔT estimate of that instant.
+    let noon = date
+        .and_hms_opt(12, 0, 0)
+        .map(|t| t.and_utc().fixed_offset())
+        .ok_or_else(|| value_error("the date has no noon"))?;
+    let noon_ns =
+        noon.timestamp_nanos_opt().unwrap_or_default() - (longitude / 15.0 * 3.6e12) as i64;
+    let jd = spa_batch::julian_date_from_unix_ns(noon_ns);
+    let jd = spa_batch::transit(jd, longitude, default_delta_t_s(noon)).map_err(value_error)?;
+    let ns = ((jd - 2_440_587.5) * 86_400.0).round() as i64;
+    let transit = chrono::DateTime::from_timestamp(ns, 0)
+        .map(|t| t.with_timezone(&place.utc_offset).to_rfc3339());
+    report.set_item("transit", transit)?;
     report.set_item("polar_day", times.polar_day)?;
     report.set_item("polar_night", times.polar_night)?;
     Ok(report)

@@ -227,6 +227,24 @@ pub fn topocentric(sun: &GeocentricSun, observer: &Observer) -> SunPosition {
     Site::new(*observer).position(sun)
 }
 
+/// The sun's transit (upper culmination) at east longitude `longitude_deg` nearest to UT
+/// Julian date `jd_guess`: the instant when the geocentric local hour angle `H = H₀ + λ`
+/// (Reda & Andreas 2004 eq. 11) is 0, by Newton steps on H at the sun's mean rate of
+/// 360.9856° − 0.9856° ≈ 360° per day (four steps reach milliseconds). SPA's own transit
+/// (ibid., Appendix A.2, eq. A.3) is the same instant, from interpolated daily α.
+///
+/// # Errors
+/// As [`geocentric`].
+pub fn transit(jd_guess: f64, longitude_deg: f64, delta_t_s: f64) -> Result<f64, SunError> {
+    let mut jd = jd_guess;
+    for _ in 0..4 {
+        let sun = geocentric(jd, delta_t_s)?;
+        let h = (sun.greenwich_hour_angle_deg + longitude_deg + 180.0).rem_euclid(360.0) - 180.0;
+        jd -= h / 360.0;
+    }
+    Ok(jd)
+}
+
 /// ΔT for a batch of timestamps.
 #[derive(Debug, Clone, Copy)]
 pub enum DeltaT<'a> {
@@ -504,6 +522,31 @@ mod tests {
                 .max((g.equation_of_time_min - exact.equation_of_time_min).abs() / 4.0);
         }
         assert!(worst < 1e-8, "{worst}");
+    }
+
+    #[test]
+    fn transit_matches_spa_appendix_a2() {
+        // pvlib 0.16.1 sun_rise_set_transit_spa (SPA Appendix A.2): NREL's Golden case
+        // 2003-10-17 (ΔT 67 s) transit 11:46:04.962 UTC−7; Lyngby 2026-06-21 (ΔT 69 s)
+        // 13:11:43.008 UTC+2.
+        for (guess, lon, dt, expected) in [
+            (
+                "2003-10-17T12:00:00-07:00",
+                -105.1786,
+                67.0,
+                "2003-10-17T11:46:04.962-07:00",
+            ),
+            (
+                "2026-06-21T12:00:00+02:00",
+                12.5233,
+                69.0,
+                "2026-06-21T13:11:43.008+02:00",
+            ),
+        ] {
+            let jd = transit(jd_of(guess), lon, dt).unwrap();
+            let seconds = (jd - jd_of(expected)) * 86_400.0;
+            assert!(seconds.abs() < 0.5, "{guess}: {seconds} s");
+        }
     }
 
     #[test]

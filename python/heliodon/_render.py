@@ -88,8 +88,10 @@ class Scene:
     """
 
     def __init__(self, source: Union[str, "os.PathLike[str]", Dict[str, Any], "Scene"], *, base: Optional[str] = None) -> None:
+        self.base: str
+        self.data: Dict[str, Any]
         if isinstance(source, Scene):
-            self.data: Dict[str, Any] = copy.deepcopy(source.data)
+            self.data = copy.deepcopy(source.data)
             self.base = source.base if base is None else base
             return
         if isinstance(source, dict):

@@ -124,14 +124,13 @@ def position(
         a.reshape(1) if a.size == 1 else np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(-1)
         for a in arrays
     ]
-    flat = [np.ascontiguousarray(flat[0], dtype=np.int64)] + [
-        np.ascontiguousarray(a, dtype=np.float64) for a in flat[1:]
-    ]
-    if flat[0].size == 1 and int(np.prod(shape)) != 1:
-        flat[0] = np.full(int(np.prod(shape)), flat[0][0], dtype=np.int64)
-    dt = flat[6] if delta_t is not None else None
+    ns_flat = np.ascontiguousarray(flat[0], dtype=np.int64)
+    if ns_flat.size == 1 and int(np.prod(shape)) != 1:
+        ns_flat = np.full(int(np.prod(shape)), ns_flat[0], dtype=np.int64)
+    f = [np.ascontiguousarray(a, dtype=np.float64) for a in flat[1:]]
+    dt = f[5] if delta_t is not None else None
     zenith, apparent_zenith, azimuth, declination, eot = _heliodon.sun_position(
-        flat[0], flat[1], flat[2], flat[3], flat[4], flat[5], dt, algorithm
+        ns_flat, f[0], f[1], f[2], f[3], f[4], dt, algorithm
     )
     columns = {
         "apparent_zenith": apparent_zenith,

@@ -11,11 +11,11 @@
 //!
 //! Interpolated quantities, per node: the Greenwich hour angle of the sun `ν − α` minus the
 //! Earth's mean rotation, δ, the Earth–sun distance R and the equation of time E. Their
-//! fastest terms are nutation's (≈ 0.0001° amplitude at a 5.6-day period and more slowly),
-//! whose fourth derivative bounds the cubic's error with 1-hour nodes at ≈ 10⁻¹¹°; the
-//! tests check the grid against the exact evaluation to 10⁻⁸°. When the timestamps are
-//! sparse (more nodes needed than a quarter of the timestamps) or ΔT differs per timestamp,
-//! every time is evaluated exactly instead; both paths give the same numbers to that bound.
+//! fastest terms are nutation's short-period ones (periods of days, amplitudes below 0.25″ ≈
+//! 7 × 10⁻⁵°); a cubic through 1-hour nodes errs by about `A (ω h)⁴ / 24`, below 10⁻¹⁰° for
+//! them, and the tests check the grid against exact evaluation to 10⁻⁸°. When the timestamps
+//! are sparse (more nodes needed than a quarter of the timestamps) or ΔT differs per
+//! timestamp, every time is evaluated exactly instead.
 //!
 //! The steps 3.1–3.8 come from `solar-positioning` (its `PreparedPositions`, which exposes
 //! α, δ and R); the Greenwich hour angle, which the crate keeps private, is recovered from

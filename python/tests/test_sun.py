@@ -192,12 +192,14 @@ def test_position_lecture_is_the_lectures_formula():
 
 
 def test_sun_times_transit_matches_pvlib_spa():
-    # pvlib's sun_rise_set_transit_spa (SPA Appendix A.2); ours rounds to the second.
+    # pvlib's sun_rise_set_transit_spa (SPA Appendix A.2); ours rounds to the second. Local
+    # noon as pvlib's input (older pvlib takes the UTC date of the timestamp), ΔT 69 s (ours
+    # estimates 69.1 s for 2026: the transit moves by ~0.002 s per second of ΔT).
     for date, lat, lon, offset, tz in [("2026-06-21", 55.7858, 12.5233, "+02:00", "Etc/GMT-2"),
                                        ("2003-10-17", 39.742476, -105.1786, "-07:00", "Etc/GMT+7"),
                                        ("2030-01-05", -33.86, 151.21, "+11:00", "Etc/GMT-11")]:
         ours = heliodon.sun.times(date, lat, lon, offset)["transit"]
         ref = pvlib.solarposition.sun_rise_set_transit_spa(
-            pd.DatetimeIndex([date], tz=tz), lat, lon, delta_t=None
+            pd.DatetimeIndex([pd.Timestamp(f"{date} 12:00").tz_localize(tz)]), lat, lon, delta_t=69.0
         )["transit"].iloc[0]
         assert abs((pd.Timestamp(ours) - ref).total_seconds()) <= 2.0, (date, ours, ref)

@@ -172,9 +172,9 @@ def test_two_threads_render_at_the_same_time():
 
 
 def test_ctrl_c_interrupts_a_render():
-    # A render of minutes in short rows (the unit the render stops at), SIGINT from a timer
-    # thread after 0.3 s: KeyboardInterrupt comes back long before the render could have
-    # finished (the bound is generous on purpose).
+    # A render of tens of seconds (8000 rows of 24 px × 300 spp on one thread), SIGINT from a
+    # timer thread after 0.3 s: KeyboardInterrupt comes back at the next 20 ms poll, long
+    # before the render could have finished (the 5 s bound is generous on purpose).
     import signal
     import threading
     import time
@@ -185,6 +185,6 @@ def test_ctrl_c_interrupts_a_render():
     timer.start()
     with pytest.raises(KeyboardInterrupt):
         heliodon.render(huge, threads=1, progress=None)
-    assert time.perf_counter() - start < 20.0
+    assert time.perf_counter() - start < 5.0
     # The module still renders afterwards.
     assert heliodon.render(SCENE, spp=1).radiance.shape == (16, 24, 3)

@@ -3,14 +3,17 @@
 //! rendered on a worker thread while the calling thread keeps the GIL free, reports progress
 //! and watches for Ctrl-C.
 //!
-//! Cancelling: the facade's progress callback runs after each finished row on the renderer's
-//! workers; once the caller is interrupted it unwinds with a private payload
-//! (`resume_unwind`, which skips the panic hook, so nothing is printed), rayon carries the
-//! unwind to the worker thread, which catches it. The scene is loaded per call, so its
-//! poisoned lock dies with it.
+//! Cancelling: the caller returns `KeyboardInterrupt` at its next poll (20 ms) and leaves the
+//! render thread behind, detached. The facade's progress callback runs after each finished
+//! row on the renderer's workers; once cancelled it unwinds with a private payload
+//! (`resume_unwind`, which skips the panic hook, so nothing is printed) and the thread
+//! catches it. Rayon finishes the sibling jobs of an unwinding job first, so the abandoned
+//! render may run on for a while (measured: to its end); the scene is owned by that thread,
+//! its poisoned lock dies with it.
 
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use heliodon::{Frame, RenderOptions, Scene};
@@ -235,14 +238,18 @@ fn render_frames<'py>(
         .map_err(|e| PyOSError::new_err(format!("thread pool: {e}")))?
     };
     let total = settings.height.saturating_mul(frames.len() as u32);
-    let (done, cancel) = (AtomicU32::new(0), AtomicBool::new(false));
-    let row_done = |_: u32| {
-        done.fetch_add(1, Ordering::Relaxed);
-        if cancel.load(Ordering::Relaxed) {
-            resume_unwind(Box::new(Cancelled));
-        }
-    };
-    let work = || {
+    let done = Arc::new(AtomicU32::new(0));
+    let cancel = Arc::new(AtomicBool::new(false));
+    let (worker_done, worker_cancel) = (Arc::clone(&done), Arc::clone(&cancel));
+    // A detached thread that owns the scene: on Ctrl-C the caller returns at once while the
+    // render winds down behind it (it stops at the next row boundary it reaches).
+    let worker = std::thread::spawn(move || {
+        let row_done = |_: u32| {
+            worker_done.fetch_add(1, Ordering::Relaxed);
+            if worker_cancel.load(Ordering::Relaxed) {
+                resume_unwind(Box::new(Cancelled));
+            }
+        };
         catch_unwind(AssertUnwindSafe(|| {
             pool.install(|| {
                 frames
@@ -251,33 +258,22 @@ fn render_frames<'py>(
                     .collect::<heliodon::Result<Vec<Frame>>>()
             })
         }))
-    };
-    let mut interrupted: Option<PyErr> = None;
-    let outcome = std::thread::scope(|s| {
-        let worker = s.spawn(work);
-        let mut reported = 0;
-        while !worker.is_finished() {
-            py.detach(|| std::thread::sleep(POLL));
-            if interrupted.is_some() {
-                continue;
-            }
-            let now = done.load(Ordering::Relaxed).min(total);
-            let reply = match &progress {
-                Some(callback) if now != reported => callback.call1((now, total)).map(|_| ()),
-                _ => Ok(()),
-            };
-            reported = now;
-            if let Err(err) = reply.and_then(|()| py.check_signals()) {
-                cancel.store(true, Ordering::Relaxed);
-                interrupted = Some(err);
-            }
-        }
-        py.detach(|| worker.join())
     });
-    if let Some(err) = interrupted {
-        return Err(err);
+    let mut reported = 0;
+    while !worker.is_finished() {
+        py.detach(|| std::thread::sleep(POLL));
+        let now = done.load(Ordering::Relaxed).min(total);
+        let reply = match &progress {
+            Some(callback) if now != reported => callback.call1((now, total)).map(|_| ()),
+            _ => Ok(()),
+        };
+        reported = now;
+        if let Err(err) = reply.and_then(|()| py.check_signals()) {
+            cancel.store(true, Ordering::Relaxed);
+            return Err(err);
+        }
     }
-    let rendered = match outcome {
+    let rendered = match py.detach(|| worker.join()) {
         Ok(Ok(result)) => result.map_err(facade_error)?,
         Ok(Err(payload)) | Err(payload) => resume_unwind(payload),
     };

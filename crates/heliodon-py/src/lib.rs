@@ -9,31 +9,34 @@
 use std::path::Path;
 
 use chrono::{DateTime, FixedOffset};
-use glam::DVec3;
 use heliodon::place::{parse_date, parse_utc_offset};
-use heliodon::{Place, RenderOptions, Scene, SunEvent};
+use heliodon::{Place, SunEvent};
 use heliodon_image::{
     codec::{read_with, write, ReadOptions, WriteOptions},
     ImageError, Limits, Operator, RgbImage, ToneMapper,
 };
-use heliodon_sky::atmosphere::AtmosphereOverrides;
+use heliodon_sky::sun::spa_batch::{self, DeltaT};
 use heliodon_sky::sun::{default_delta_t_s, position, Algorithm, Observer};
-use heliodon_sky::{SkyModel, SkyModelKind, SkyParams};
-use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::ndarray::Array3;
+use numpy::{IntoPyArray, PyArray1, PyArray3, PyReadonlyArray1};
 use numpy::{PyReadonlyArray3, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
+mod color;
+mod hdr;
+mod render;
+mod sky;
+
 /// A `ValueError` carrying `message` unchanged (the CLI's one-line message).
-fn value_error(message: impl std::fmt::Display) -> PyErr {
+pub(crate) fn value_error(message: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(message.to_string())
 }
 
 /// The facade's error: bad input → `ValueError`, a failure while working (files) → `OSError`.
-fn facade_error(err: heliodon::Error) -> PyErr {
+pub(crate) fn facade_error(err: heliodon::Error) -> PyErr {
     match err {
         heliodon::Error::Input(message) => PyValueError::new_err(message),
         heliodon::Error::Failed(message) => PyOSError::new_err(message),
@@ -58,45 +61,122 @@ fn utc_from_ns(ns: i64) -> Option<DateTime<FixedOffset>> {
     Some(DateTime::from_timestamp_nanos(ns).fixed_offset())
 }
 
-/// One sun position: (zenith, apparent zenith, azimuth, declination), degrees.
-type Angles = [f64; 4];
+/// One sun position: (zenith, apparent zenith, azimuth, declination, equation of time);
+/// angles in degrees, the equation of time in minutes.
+type Angles = [f64; 5];
 
-/// The sun's position at each time (ns since the epoch, UTC) for each observer, degrees.
-#[allow(clippy::too_many_arguments)]
+/// Element `i` of a per-timestamp input given either once (length 1) or per timestamp.
+fn nth(values: &[f64], i: usize) -> f64 {
+    if values.len() == 1 {
+        values[0]
+    } else {
+        values[i]
+    }
+}
+
+/// The inputs of [`positions`]: each observer field once or per timestamp.
+struct Observers<'a> {
+    latitude: &'a [f64],
+    longitude: &'a [f64],
+    elevation: &'a [f64],
+    pressure: &'a [f64],
+    temperature: &'a [f64],
+}
+
+impl Observers<'_> {
+    fn at(&self, i: usize) -> Result<Observer, heliodon_sky::sun::SunError> {
+        Observer::new(
+            nth(self.latitude, i).to_radians(),
+            nth(self.longitude, i).to_radians(),
+        )?
+        .with_elevation_m(nth(self.elevation, i))?
+        .with_pressure_hpa(nth(self.pressure, i))?
+        .with_temperature_c(nth(self.temperature, i))
+    }
+}
+
+/// The sun's position at each time (ns since the epoch, UTC) for each observer. SPA goes
+/// through `heliodon_sky::sun::spa_batch` (the observer-independent part on an hourly grid
+/// when the times are dense); the lecture's formulas are evaluated per time.
 fn positions(
     times_ns: &[i64],
-    latitude: &[f64],
-    longitude: &[f64],
-    elevation: &[f64],
-    pressure: &[f64],
-    temperature: &[f64],
+    observers: &Observers<'_>,
     delta_t: Option<&[f64]>,
     algorithm: Algorithm,
 ) -> Result<Vec<Angles>, String> {
-    (0..times_ns.len())
-        .into_par_iter()
-        .map(|i| {
-            let time =
-                utc_from_ns(times_ns[i]).ok_or_else(|| format!("times[{i}] is NaT (no time)"))?;
-            let observer = Observer::new(latitude[i].to_radians(), longitude[i].to_radians())
-                .and_then(|o| o.with_elevation_m(elevation[i]))
-                .and_then(|o| o.with_pressure_hpa(pressure[i]))
-                .and_then(|o| o.with_temperature_c(temperature[i]))
-                .map_err(|e| e.to_string())?;
-            let dt = delta_t.map_or_else(|| default_delta_t_s(time), |d| d[i]);
-            let sun = position(algorithm, &observer, time, dt).map_err(|e| e.to_string())?;
-            Ok([
-                sun.zenith.to_degrees(),
-                sun.apparent_zenith.to_degrees(),
-                sun.azimuth.to_degrees(),
-                sun.declination.to_degrees(),
-            ])
-        })
-        .collect()
+    let nat = |i: usize| format!("times[{i}] is NaT (no time)");
+    if let Some(i) = times_ns.iter().position(|&t| t == i64::MIN) {
+        return Err(nat(i));
+    }
+    match algorithm {
+        Algorithm::Spa => {
+            let jds: Vec<f64> = times_ns
+                .par_iter()
+                .map(|&t| spa_batch::julian_date_from_unix_ns(t))
+                .collect();
+            let delta_t = match delta_t {
+                None => DeltaT::Estimated,
+                Some([one]) => DeltaT::Constant(*one),
+                Some(each) => DeltaT::PerTime(each),
+            };
+            // Contiguous chunks, a few per thread: each builds the grid its times need.
+            let chunk = jds
+                .len()
+                .div_ceil(4 * rayon::current_num_threads())
+                .max(4096);
+            let batch = jds
+                .par_chunks(chunk)
+                .enumerate()
+                .map(|(c, part)| {
+                    let offset = c * chunk;
+                    let delta_t = match delta_t {
+                        DeltaT::PerTime(each) => {
+                            DeltaT::PerTime(&each[offset..offset + part.len()])
+                        }
+                        other => other,
+                    };
+                    spa_batch::positions(part, delta_t, |i| observers.at(offset + i))
+                        .map_err(|(_, e)| e.to_string())
+                })
+                .collect::<Result<Vec<_>, String>>()?;
+            Ok(batch
+                .into_par_iter()
+                .flatten()
+                .map(|b| {
+                    let p = b.position;
+                    [
+                        p.zenith.to_degrees(),
+                        p.apparent_zenith.to_degrees(),
+                        p.azimuth.to_degrees(),
+                        p.declination.to_degrees(),
+                        b.equation_of_time_min,
+                    ]
+                })
+                .collect())
+        }
+        Algorithm::Lecture => (0..times_ns.len())
+            .into_par_iter()
+            .map(|i| {
+                let time = utc_from_ns(times_ns[i]).ok_or_else(|| nat(i))?;
+                let observer = observers.at(i).map_err(|e| e.to_string())?;
+                let dt = delta_t.map_or_else(|| default_delta_t_s(time), |d| nth(d, i));
+                let sun = position(algorithm, &observer, time, dt).map_err(|e| e.to_string())?;
+                let day = heliodon_sky::sun::solar_time::ordinal_day(time.naive_utc());
+                let eot_h = heliodon_sky::sun::solar_time::equation_of_time_h(day);
+                Ok([
+                    sun.zenith.to_degrees(),
+                    sun.apparent_zenith.to_degrees(),
+                    sun.azimuth.to_degrees(),
+                    sun.declination.to_degrees(),
+                    eot_h * 60.0,
+                ])
+            })
+            .collect(),
+    }
 }
 
-/// Sun positions for flat, equally long arrays: returns (zenith, apparent_zenith, azimuth,
-/// declination) in degrees.
+/// Sun positions for N times and observer fields each of length 1 or N: returns (zenith,
+/// apparent_zenith, azimuth, declination) in degrees and the equation of time in minutes.
 #[pyfunction]
 #[pyo3(signature = (times_ns, latitude, longitude, elevation, pressure, temperature, delta_t, algorithm))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
@@ -115,26 +195,28 @@ fn sun_position<'py>(
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
 )> {
     let algorithm: Algorithm = algorithm.parse().map_err(value_error)?;
     let n = times_ns.len();
     let inputs = [&latitude, &longitude, &elevation, &pressure, &temperature];
-    if inputs.iter().any(|a| a.len() != n) || delta_t.as_ref().is_some_and(|d| d.len() != n) {
-        return Err(value_error("sun_position: arrays of different lengths"));
+    let fits = |len: usize| len == 1 || len == n;
+    if inputs.iter().any(|a| !fits(a.len())) || delta_t.as_ref().is_some_and(|d| !fits(d.len())) {
+        return Err(value_error(
+            "sun_position: inputs must have length 1 or the number of times",
+        ));
     }
-    let (t, la, lo) = (
-        times_ns.as_slice()?,
-        latitude.as_slice()?,
-        longitude.as_slice()?,
-    );
-    let (el, pr, te) = (
-        elevation.as_slice()?,
-        pressure.as_slice()?,
-        temperature.as_slice()?,
-    );
+    let observers = Observers {
+        latitude: latitude.as_slice()?,
+        longitude: longitude.as_slice()?,
+        elevation: elevation.as_slice()?,
+        pressure: pressure.as_slice()?,
+        temperature: temperature.as_slice()?,
+    };
+    let t = times_ns.as_slice()?;
     let dt = delta_t.as_ref().map(|d| d.as_slice()).transpose()?;
     let angles = py
-        .detach(|| positions(t, la, lo, el, pr, te, dt, algorithm))
+        .detach(|| positions(t, &observers, dt, algorithm))
         .map_err(value_error)?;
     let column = |k: usize| angles.iter().map(|a| a[k]).collect::<Vec<f64>>();
     Ok((
@@ -142,6 +224,68 @@ fn sun_position<'py>(
         column(1).into_pyarray(py),
         column(2).into_pyarray(py),
         column(3).into_pyarray(py),
+        column(4).into_pyarray(py),
+    ))
+}
+
+/// The lecture's sun position (Preetham et al. 1999, App. A.6) for ordinal days, local
+/// apparent solar times (h) and latitudes (degrees), each of length 1 or N: (zenith,
+/// azimuth, declination) in degrees.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn sun_position_lecture<'py>(
+    py: Python<'py>,
+    day: PyReadonlyArray1<'py, i64>,
+    solar_time: PyReadonlyArray1<'py, f64>,
+    latitude: PyReadonlyArray1<'py, f64>,
+) -> PyResult<(
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+)> {
+    let (d, t, la) = (
+        day.as_slice()?,
+        solar_time.as_slice()?,
+        latitude.as_slice()?,
+    );
+    let n = d.len().max(t.len()).max(la.len());
+    if [d.len(), t.len(), la.len()]
+        .iter()
+        .any(|&l| l != 1 && l != n)
+    {
+        return Err(value_error(
+            "position_lecture: day, solar_time and latitude do not broadcast",
+        ));
+    }
+    let pick = |v: &[f64], i: usize| if v.len() == 1 { v[0] } else { v[i] };
+    let angles = py
+        .detach(|| {
+            (0..n)
+                .into_par_iter()
+                .map(|i| {
+                    let day = if d.len() == 1 { d[0] } else { d[i] };
+                    // Negative days are refused as day 0 (the range check names [1, 366]).
+                    let day = u32::try_from(day.clamp(0, u32::MAX.into())).unwrap_or(0);
+                    let sun = heliodon_sky::sun::lecture::position_solar_time(
+                        pick(la, i).to_radians(),
+                        day,
+                        pick(t, i),
+                    )
+                    .map_err(|e| e.to_string())?;
+                    Ok([
+                        sun.zenith.to_degrees(),
+                        sun.azimuth.to_degrees(),
+                        sun.declination.to_degrees(),
+                    ])
+                })
+                .collect::<Result<Vec<[f64; 3]>, String>>()
+        })
+        .map_err(value_error)?;
+    let column = |k: usize| angles.iter().map(|a| a[k]).collect::<Vec<f64>>();
+    Ok((
+        column(0).into_pyarray(py),
+        column(1).into_pyarray(py),
+        column(2).into_pyarray(py),
     ))
 }
 
@@ -170,102 +314,36 @@ fn sun_times<'py>(
         let when = times.get(event).map(|t| t.round_subsecs(0).to_rfc3339());
         report.set_item(event.name(), when)?;
     }
+    // SPA's transit (H = 0), from local mean noon, with the ΔT estimate of that instant.
+    let noon = date
+        .and_hms_opt(12, 0, 0)
+        .map(|t| t.and_utc().fixed_offset())
+        .ok_or_else(|| value_error("the date has no noon"))?;
+    let noon_ns =
+        noon.timestamp_nanos_opt().unwrap_or_default() - (longitude / 15.0 * 3.6e12) as i64;
+    let jd = spa_batch::julian_date_from_unix_ns(noon_ns);
+    let jd = spa_batch::transit(jd, longitude, default_delta_t_s(noon)).map_err(value_error)?;
+    let ns = ((jd - 2_440_587.5) * 86_400.0).round() as i64;
+    let transit = chrono::DateTime::from_timestamp(ns, 0)
+        .map(|t| t.with_timezone(&place.utc_offset).to_rfc3339());
+    report.set_item("transit", transit)?;
     report.set_item("polar_day", times.polar_day)?;
     report.set_item("polar_night", times.polar_night)?;
     Ok(report)
 }
 
-/// A unit vector from three components, or an error naming `what`.
-fn unit_vector(what: &str, v: [f64; 3]) -> Result<DVec3, String> {
-    let d = DVec3::from_array(v);
-    if !d.is_finite() || (d.length() - 1.0).abs() > 1e-3 {
-        return Err(format!(
-            "{what} ({}, {}, {}) is not a unit vector (|d| must be 1 ± 0.001)",
-            v[0], v[1], v[2]
-        ));
-    }
-    Ok(d.normalize())
-}
-
-/// Builds a sky model by name for a sun direction and its parameters.
-fn build_sky(
-    model: &str,
-    sun: [f64; 3],
-    turbidity: f64,
-    albedo: f64,
-    overrides: AtmosphereOverrides,
-) -> Result<Box<dyn SkyModel>, String> {
-    let kind: SkyModelKind = model
-        .parse()
-        .map_err(|e: heliodon_sky::SkyError| e.to_string())?;
-    let params = SkyParams {
-        sun_direction: unit_vector("sun direction", sun)?,
-        turbidity,
-        ground_albedo: albedo,
-    };
-    kind.build_with(&params, &overrides)
-        .map_err(|e| e.to_string())
-}
-
-/// Linear Rec.709 sky radiance (W·m⁻²·sr⁻¹, float32, (N, 3)) along N world-frame unit
-/// vectors, without the solar disk.
-#[pyfunction]
-#[pyo3(signature = (model, sun, directions, turbidity, albedo, aod=None, angstrom=None, ozone_du=None, altitude_m=None))]
-#[allow(clippy::too_many_arguments)]
-fn sky_radiance<'py>(
-    py: Python<'py>,
-    model: &str,
-    sun: [f64; 3],
-    directions: PyReadonlyArray2<'py, f64>,
-    turbidity: f64,
-    albedo: f64,
-    aod: Option<f64>,
-    angstrom: Option<f64>,
-    ozone_du: Option<f64>,
-    altitude_m: Option<f64>,
-) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    if directions.shape()[1] != 3 {
-        return Err(value_error(format!(
-            "directions must have shape (N, 3), not {:?}",
-            directions.shape()
-        )));
-    }
-    let overrides = AtmosphereOverrides {
-        aerosol_optical_depth_550: aod,
-        angstrom_exponent: angstrom,
-        ozone_column_du: ozone_du,
-        observer_altitude_m: altitude_m,
-        ..AtmosphereOverrides::default()
-    };
-    let dirs = directions.as_slice()?;
-    let rgb = py
-        .detach(|| -> Result<Vec<f32>, String> {
-            let sky = build_sky(model, sun, turbidity, albedo, overrides)?;
-            let rows: Vec<[f32; 3]> = dirs
-                .par_chunks_exact(3)
-                .enumerate()
-                .map(|(i, d)| {
-                    let view = unit_vector(&format!("directions[{i}]"), [d[0], d[1], d[2]])?;
-                    Ok(sky.rgb_radiance(view).map(|c| c as f32))
-                })
-                .collect::<Result<_, String>>()?;
-            Ok(rows.into_iter().flatten().collect())
-        })
-        .map_err(value_error)?;
-    let n = rgb.len() / 3;
-    let array = Array2::from_shape_vec((n, 3), rgb).map_err(value_error)?;
-    Ok(array.into_pyarray(py))
-}
-
 /// An (H, W, 3) float32 array from an image.
-fn image_array<'py>(py: Python<'py>, image: RgbImage) -> PyResult<Bound<'py, PyArray3<f32>>> {
+pub(crate) fn image_array<'py>(
+    py: Python<'py>,
+    image: RgbImage,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let (w, h) = (image.width() as usize, image.height() as usize);
     let array = Array3::from_shape_vec((h, w, 3), image.into_vec()).map_err(value_error)?;
     Ok(array.into_pyarray(py))
 }
 
 /// An image from an (H, W, 3) float32 array.
-fn array_image(array: &PyReadonlyArray3<'_, f32>) -> PyResult<RgbImage> {
+pub(crate) fn array_image(array: &PyReadonlyArray3<'_, f32>) -> PyResult<RgbImage> {
     let shape = array.shape();
     if shape[2] != 3 {
         return Err(value_error(format!(
@@ -335,90 +413,19 @@ fn tonemap<'py>(
     image_array(py, mapped)
 }
 
-/// Renders one frame of a scene (a file, or TOML text with relative paths resolved against
-/// `base`): (radiance (H, W, 3) float32 W·m⁻²·sr⁻¹, alpha (H, W) float32, metadata dict).
-#[pyfunction]
-#[pyo3(signature = (scene, is_path, base, frame=None, spp=None, seed=None, threads=None))]
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
-fn render<'py>(
-    py: Python<'py>,
-    scene: &str,
-    is_path: bool,
-    base: &str,
-    frame: Option<usize>,
-    spp: Option<u32>,
-    seed: Option<u64>,
-    threads: Option<usize>,
-) -> PyResult<(
-    Bound<'py, PyArray3<f32>>,
-    Bound<'py, PyArray2<f32>>,
-    Bound<'py, PyDict>,
-)> {
-    if let Some(n) = threads {
-        if n == 0 || n > 1024 {
-            return Err(value_error(format!("threads {n} is outside [1, 1024]")));
-        }
-    }
-    let result = py.detach(move || -> PyResult<_> {
-        let scene = if is_path {
-            Scene::load(scene)
-        } else {
-            Scene::from_toml_str(scene, base)
-        }
-        .map_err(facade_error)?;
-        let count = scene.frames().len();
-        let index = frame.unwrap_or(0);
-        if index >= count {
-            return Err(value_error(format!(
-                "frame {index} is outside the scene's {count} frame(s) [0, {}]",
-                count.saturating_sub(1)
-            )));
-        }
-        let options = RenderOptions {
-            spp,
-            seed,
-            ..RenderOptions::default()
-        };
-        let run = || scene.render_frame(index, &options).map_err(facade_error);
-        let frame = match threads {
-            Some(n) => rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| PyOSError::new_err(format!("thread pool: {e}")))?
-                .install(run)?,
-            None => run()?,
-        };
-        let settings = scene.settings(&options).map_err(facade_error)?;
-        Ok((frame, settings.spp, settings.seed))
-    })?;
-    let (frame, spp, seed) = result;
-    let metadata = PyDict::new(py);
-    metadata.set_item("frame", frame.info.index)?;
-    metadata.set_item("time", frame.info.time.map(|t| t.to_rfc3339()))?;
-    metadata.set_item("sun_direction", frame.sun_direction)?;
-    metadata.set_item("spp", spp)?;
-    metadata.set_item("seed", seed)?;
-    metadata.set_item("discarded_samples", frame.discarded_samples)?;
-    let (w, h) = (frame.alpha.width() as usize, frame.alpha.height() as usize);
-    let alpha: Vec<f32> = frame.alpha.data().iter().step_by(3).copied().collect();
-    let alpha = Array2::from_shape_vec((h, w), alpha).map_err(value_error)?;
-    Ok((
-        image_array(py, frame.radiance)?,
-        alpha.into_pyarray(py),
-        metadata,
-    ))
-}
-
 /// The compiled module; the `heliodon` package re-exports it with documentation.
 #[pymodule]
 fn _heliodon(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(sun_position, m)?)?;
+    m.add_function(wrap_pyfunction!(sun_position_lecture, m)?)?;
     m.add_function(wrap_pyfunction!(sun_times, m)?)?;
-    m.add_function(wrap_pyfunction!(sky_radiance, m)?)?;
+    sky::register(m)?;
+    color::register(m)?;
+    hdr::register(m)?;
     m.add_function(wrap_pyfunction!(image_read, m)?)?;
     m.add_function(wrap_pyfunction!(image_write, m)?)?;
     m.add_function(wrap_pyfunction!(tonemap, m)?)?;
-    m.add_function(wrap_pyfunction!(render, m)?)?;
+    render::register(m)?;
     Ok(())
 }

@@ -7,9 +7,9 @@
 //! render thread behind, detached. The facade's progress callback runs after each finished
 //! row on the renderer's workers; once cancelled it unwinds with a private payload
 //! (`resume_unwind`, which skips the panic hook, so nothing is printed) and the thread
-//! catches it. Rayon finishes the sibling jobs of an unwinding job first, so the abandoned
-//! render may run on for a while (measured: to its end); the scene is owned by that thread,
-//! its poisoned lock dies with it.
+//! catches it. The renderer skips the rows it has not started once a progress callback
+//! unwinds, so the abandoned thread ends after the rows in flight; the scene is owned by
+//! that thread, its poisoned lock dies with it.
 
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
@@ -242,7 +242,7 @@ fn render_frames<'py>(
     let cancel = Arc::new(AtomicBool::new(false));
     let (worker_done, worker_cancel) = (Arc::clone(&done), Arc::clone(&cancel));
     // A detached thread that owns the scene: on Ctrl-C the caller returns at once while the
-    // render winds down behind it (it stops at the next row boundary it reaches).
+    // render winds down behind it (it ends after the rows in flight).
     let worker = std::thread::spawn(move || {
         let row_done = |_: u32| {
             worker_done.fetch_add(1, Ordering::Relaxed);

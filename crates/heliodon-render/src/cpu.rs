@@ -1,6 +1,10 @@
 //! The CPU back end: renders a scene's pixels on all cores (rayon, a row per task) with the
 //! per-ray core of [`crate::integrator`] and the [`crate::film`].
 
+use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::{Mutex, PoisonError};
+
 use rayon::prelude::*;
 
 use crate::film::{assemble, PixelSums, RenderOutput};
@@ -37,6 +41,11 @@ impl Default for AdaptiveSampling {
 }
 
 /// Renders `scene`; `progress(rows_done)` is called as rows finish.
+///
+/// A caller cancels a render by unwinding out of `progress` (e.g. `resume_unwind` with its
+/// own payload): the rows not yet started are skipped, the rows in flight finish, and the
+/// payload is resumed from this call. Without the skip, rayon would finish every remaining
+/// row before propagating the unwind, so a cancelled render would run to its end.
 pub fn render(
     scene: &RenderScene,
     settings: &RenderSettings,
@@ -65,11 +74,16 @@ fn render_pixels(
     let (w, h) = (settings.width.max(1), settings.height.max(1));
     let spp = settings.spp.max(1);
     let batch = adaptive.map_or(spp, |a| a.batch.max(1));
-    let done = std::sync::atomic::AtomicU32::new(0);
+    let done = AtomicU32::new(0);
     let filter = FilterSampler::new(settings.filter);
+    let cancelled = AtomicBool::new(false);
+    let unwind_payload = Mutex::new(None);
     let rows: Vec<_> = (0..h)
         .into_par_iter()
         .map(|y| {
+            if cancelled.load(Ordering::Relaxed) {
+                return ((Vec::new(), 0), Vec::new());
+            }
             let mut row = Vec::with_capacity(w as usize);
             let mut counts = Vec::with_capacity(w as usize);
             let mut discarded = 0u64;
@@ -104,10 +118,23 @@ fn render_pixels(
                 row.push(sums.resolve());
                 counts.push(n);
             }
-            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+            let rows_done = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if let Err(payload) = catch_unwind(AssertUnwindSafe(|| progress(rows_done))) {
+                cancelled.store(true, Ordering::Relaxed);
+                let mut slot = unwind_payload
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner);
+                slot.get_or_insert(payload);
+            }
             ((row, discarded), counts)
         })
         .collect();
+    if let Some(payload) = unwind_payload
+        .into_inner()
+        .unwrap_or_else(PoisonError::into_inner)
+    {
+        resume_unwind(payload);
+    }
     let (rows, counts): (Vec<_>, Vec<_>) = rows.into_iter().unzip();
     (assemble(w, h, rows), counts.concat())
 }

@@ -400,6 +400,50 @@ fn images_do_not_depend_on_the_thread_count() {
     let _ = Vec3::ZERO;
 }
 
+/// A caller cancels a render by unwinding out of its progress callback: the rows not yet
+/// started are skipped (without that, rayon finishes all 64 before propagating), so at most
+/// one row per worker thread reports after the first cancelled one, and the caller's
+/// payload comes back out of `render`.
+#[test]
+fn unwinding_out_of_progress_cancels_the_remaining_rows() {
+    struct Stop;
+    let scene = RenderScene {
+        geometry: SceneGeometry::new(vec![ground(10.0)]).unwrap(),
+        materials: vec![diffuse(0.5)],
+        holdout: vec![false],
+        camera: top_camera(),
+        environment: Some(uniform_sky([1.0; 3])),
+        background: None,
+        sun: None,
+        lights: LocalLights::default(),
+    };
+    let threads = 2;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let reports = std::sync::atomic::AtomicUsize::new(0);
+    let s = RenderSettings {
+        height: 64,
+        ..settings(4)
+    };
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        pool.install(|| {
+            render(&scene, &s, &|_| {
+                reports.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                std::panic::resume_unwind(Box::new(Stop));
+            })
+        })
+    }));
+    let payload = result.err().expect("the render was cancelled");
+    assert!(payload.downcast_ref::<Stop>().is_some());
+    let reported = reports.into_inner();
+    assert!(
+        (1..=threads).contains(&reported),
+        "{reported} rows reported"
+    );
+}
+
 /// A UV sphere of `segments` × `rings` quads (split into triangles) with smooth vertex
 /// normals (the unit positions), and the largest angle between a vertex normal and the
 /// geometric normal of a triangle that uses it, rad.

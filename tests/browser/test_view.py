@@ -255,7 +255,9 @@ def test_view_in_a_browser(server):
         # Save the scene; `heliodon render` of it reproduces the view.
         _, _, shown = canvas_rgb(page)
         page.get_by_role("button", name="Save scene").click()
-        page.wait_for_function("window.heliodon.saved.length >= 1", timeout=30_000)
+        # A function, not an expression: Playwright polls an expression through eval(), which
+        # the page's Content-Security-Policy (no 'unsafe-eval') refuses.
+        page.wait_for_function("() => window.heliodon.saved.length >= 1", timeout=30_000)
         saved = page.evaluate("window.heliodon.saved[0]")
         assert saved["spp"] == MAX_SPP
         browser.close()

@@ -217,11 +217,15 @@ async fn the_page_gets_frames_and_files_stay_in_the_folder() {
     let mut params = hello["params"].clone();
     assert_eq!(params["sky_model"], "preetham");
     send_text(&mut ws, view(1, &params)).await;
-    // The quick first look (a quarter of the size), then full-size passes adding up.
-    let (words, _) = next_frame(&mut ws).await;
+    // The quick first look (a quarter of the size), then full-size passes adding up. A
+    // page that reads slower than the worker renders gets only the newest frame, so on a
+    // fast machine the quick look may already have been replaced by a full-size one.
+    let (mut words, mut bytes) = next_frame(&mut ws).await;
     assert_eq!(words[1], 1, "generation");
-    assert_eq!((words[2], words[3], words[4], words[5]), (4, 3, 0, 1));
-    let (words, bytes) = next_frame(&mut ws).await;
+    if words[5] == 1 {
+        assert_eq!((words[2], words[3], words[4]), (4, 3, 0));
+        (words, bytes) = next_frame(&mut ws).await;
+    }
     assert_eq!((words[2], words[3], words[5]), (16, 12, 0));
     assert!(words[4] >= 1);
     assert_eq!(bytes.len(), 32 + 16 * 12 * 4);

@@ -1476,6 +1476,92 @@ fn adaptive_sampling_takes_fewer_samples_and_checks_its_range() {
     }
 }
 
+/// Two lamps of unequal power over a grey plane, no sky and no sun, 32 × 24 at 16 spp,
+/// writing `l.exr`; `film_extra` goes into `[film]`.
+fn lamps_scene(film_extra: &str) -> String {
+    format!(
+        r#"
+    [camera]
+    position = [0, 2, 4]
+    look_at = [0, 0, 0]
+    [film]
+    width = 32
+    height = 24
+    spp = 16
+    output = "l.exr"
+    {film_extra}
+    [[shape]]
+    type = "plane"
+    size = [10, 10]
+    [[light]]
+    type = "point"
+    position = [-1.5, 1, 0]
+    lumens = 800
+    [[light]]
+    type = "point"
+    position = [1.5, 0.5, 0]
+    lumens = 100
+    [sky]
+    model = "none"
+"#
+    )
+}
+
+/// Mean of every channel of an image.
+fn mean(image: &heliodon_image::RgbImage) -> f64 {
+    image.data().iter().map(|&v| f64::from(v)).sum::<f64>() / image.data().len() as f64
+}
+
+#[test]
+fn the_light_sampler_flag_and_key_pick_the_sampler() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("l.toml"), lamps_scene("")).unwrap();
+    let nearby = render_json_in(dir.path(), &["l.toml"]);
+    assert_eq!(nearby["frames_rendered"].as_array().unwrap().len(), 1);
+    let near_image = read(&dir.path().join("l.exr"));
+    // The flag is part of the frame's fingerprint: the frame is rendered again, not reused.
+    let power = render_json_in(dir.path(), &["l.toml", "--light-sampler", "power"]);
+    assert_eq!(power["frames_reused"], 0, "{power}");
+    let power_image = read(&dir.path().join("l.exr"));
+    // Another sampler draws other lamps for the same samples, so the pixels differ, but
+    // both are unbiased: the image means agree (each is a mean over 12 288 samples whose
+    // spread, set by the 8:1 lamps, is far under the 5 % allowed here).
+    assert!(
+        near_image.data() != power_image.data(),
+        "the flag changed nothing"
+    );
+    let (a, b) = (mean(&near_image), mean(&power_image));
+    assert!(
+        a > 0.0 && (a - b).abs() < 0.05 * a,
+        "means {a} nearby, {b} power"
+    );
+    // The scene key is the same switch: its frame is the flag's, byte for byte.
+    std::fs::write(
+        dir.path().join("l.toml"),
+        lamps_scene("light_sampler = \"power\""),
+    )
+    .unwrap();
+    render_json_in(dir.path(), &["l.toml", "--force"]);
+    assert!(read(&dir.path().join("l.exr")).data() == power_image.data());
+    // A bad name from either place exits 2, naming the key, the flag and the choices.
+    std::fs::write(
+        dir.path().join("l.toml"),
+        lamps_scene("light_sampler = \"bvh\""),
+    )
+    .unwrap();
+    for args in [&["l.toml"][..], &["l.toml", "--light-sampler", "bvh"][..]] {
+        let bad = render_in(dir.path(), args);
+        assert_eq!(bad.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8_lossy(&bad.stderr);
+        assert!(
+            stderr.contains("film.light_sampler")
+                && stderr.contains("power, nearby")
+                && stderr.lines().count() == 1,
+            "{stderr}"
+        );
+    }
+}
+
 #[test]
 fn sky_flags_take_visibility_linke_and_aerosol_type() {
     let eval = |extra: &[&str]| {

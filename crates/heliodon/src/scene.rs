@@ -251,8 +251,9 @@ impl Scene {
 
     /// Chooses the local lights by the light sampler `name` (`power` or `nearby`, as the
     /// scene file's `[film] light_sampler` and the command line's `--light-sampler` spell
-    /// it) for the renders from now on, instead of the scene file's.
-    pub fn set_light_sampler(&self, name: &str) -> Result<()> {
+    /// it) for the renders from now on, instead of the scene file's. The description takes
+    /// the name too, so a sequence's frame fingerprints and a saved scene follow it.
+    pub fn set_light_sampler(&mut self, name: &str) -> Result<()> {
         let sampler = LightSampler::from_name(name).ok_or_else(|| {
             input(format!(
                 "film.light_sampler (--light-sampler): unknown light sampler {name:?} (known: {})",
@@ -264,6 +265,7 @@ impl Scene {
             .map_err(|_| crate::error::Error::Failed("a previous render panicked".into()))?
             .lights
             .set_sampler(sampler);
+        self.desc.film.light_sampler = Some(sampler.name().to_string());
         Ok(())
     }
 

@@ -55,12 +55,17 @@ fn green(scene: &Scene, seed: u64) -> Vec<f64> {
 fn the_scene_key_and_the_setter_pick_the_light_sampler() {
     let default = Scene::from_toml_str(&street(""), ".").unwrap();
     assert_eq!(default.light_sampler().unwrap(), "nearby");
-    let power = Scene::from_toml_str(&street("light_sampler = \"power\""), ".").unwrap();
+    let mut power = Scene::from_toml_str(&street("light_sampler = \"power\""), ".").unwrap();
     assert_eq!(power.light_sampler().unwrap(), "power");
     let nearby = Scene::from_toml_str(&street("light_sampler = \"nearby\""), ".").unwrap();
     assert_eq!(nearby.light_sampler().unwrap(), "nearby");
     power.set_light_sampler("nearby").unwrap();
     assert_eq!(power.light_sampler().unwrap(), "nearby");
+    // The description follows, so a saved scene and the frame fingerprints do too.
+    assert_eq!(
+        power.description().film.light_sampler.as_deref(),
+        Some("nearby")
+    );
     power.set_light_sampler("power").unwrap();
     // Unknown names are errors naming the key, the flag and the choices.
     let err = power.set_light_sampler("bvh").unwrap_err().to_string();

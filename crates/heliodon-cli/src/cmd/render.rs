@@ -31,7 +31,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         None => Shard::from_env(|name| std::env::var(name).ok()).map_err(facade)?,
     };
     // The scene is always loaded and checked first, whatever is on disk.
-    let scene = Scene::load(&args.scene).map_err(facade)?;
+    let mut scene = Scene::load(&args.scene).map_err(facade)?;
     if let Some(name) = &args.light_sampler {
         scene.set_light_sampler(name).map_err(facade)?;
     }

@@ -29,6 +29,10 @@ pub struct RenderOutput {
     /// Mean distance to the first surface hit, m, over the samples that hit one
     /// (`f32::INFINITY` where none did).
     pub depth: Vec<f32>,
+    /// Standard error of each pixel's mean luminance, W·m⁻²·sr⁻¹, from its samples'
+    /// spread (`f32::NAN` below two samples): how far the pixel may be from its expected
+    /// value, which tells a denoiser noise from detail.
+    pub luminance_error: Vec<f32>,
     /// Samples discarded because they were not finite.
     pub discarded_samples: u64,
 }
@@ -71,6 +75,7 @@ pub(crate) struct Pixel {
     albedo: Vec3A,
     normal: Vec3A,
     depth: f32,
+    luminance_error: f32,
 }
 
 impl RadianceSums {
@@ -191,6 +196,9 @@ impl PixelSums {
             albedo: self.albedo * k,
             normal: self.normal.normalize_or_zero(),
             depth,
+            luminance_error: self
+                .luminance_error()
+                .map_or(f32::NAN, |(_, error)| error as f32),
         }
     }
 }
@@ -260,6 +268,7 @@ pub(crate) fn assemble(width: u32, height: u32, rows: Vec<(Vec<Pixel>, u64)>) ->
     let n = (width * height) as usize;
     let mut alpha = Vec::with_capacity(n);
     let mut depth = Vec::with_capacity(n);
+    let mut luminance_error = Vec::with_capacity(n);
     let mut discarded_samples = 0;
     for (y, (row, discarded)) in rows.into_iter().enumerate() {
         discarded_samples += discarded;
@@ -271,6 +280,7 @@ pub(crate) fn assemble(width: u32, height: u32, rows: Vec<(Vec<Pixel>, u64)>) ->
             normal.set(x, y, p.normal.to_array());
             alpha.push(p.alpha);
             depth.push(p.depth);
+            luminance_error.push(p.luminance_error);
         }
     }
     RenderOutput {
@@ -280,6 +290,7 @@ pub(crate) fn assemble(width: u32, height: u32, rows: Vec<(Vec<Pixel>, u64)>) ->
         albedo,
         normal,
         depth,
+        luminance_error,
         discarded_samples,
     }
 }

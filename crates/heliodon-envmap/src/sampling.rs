@@ -1,25 +1,29 @@
 //! Importance sampling of an environment map proportionally to luminance × solid angle.
 //!
-//! The density is piecewise constant over texture space `[0, 1]²`, one value per pixel (as
-//! pbrt-v4's `PiecewiseConstant2D`, Pharr, Jakob and Humphreys, *Physically Based
-//! Rendering*, 4th ed., §A.5 "Sampling Multidimensional Functions"). The pixel weights are
+//! **Latlong maps** (the renderer's environments) are sampled with the density that is the
+//! bilinear interpolant of node weights `Y sin θ` at the pixel centres, on the same lattice
+//! as the radiance filter ([`bilinear`]: Mitsuba 3's piecewise-bilinear `Marginal2D`
+//! warp), so that a light sample's `L / p` is constant up to colour and `sin θ` inside a
+//! cell. With the earlier piecewise-constant pixel weights below, the benchmark's HDRI
+//! scene (the sun in the map) had relative RMSE 0.0833 at 16 spp; with this warp see
+//! `bench/mitsuba/README.md`.
+//!
+//! **Other projections** have a density piecewise constant over texture space `[0, 1]²`,
+//! one value per pixel (as pbrt-v4's `PiecewiseConstant2D`, Pharr, Jakob and Humphreys,
+//! *Physically Based Rendering*, 4th ed., §A.5 "Sampling Multidimensional Functions"),
+//! with pixel weights
 //!
 //! ```text
 //! wᵢ = ΔΩᵢ · (Yᵢ + max_{3×3} Y) / 2
 //! ```
 //!
 //! with `ΔΩᵢ` the solid angle of the part of the pixel inside the projection's domain
-//! (latlong: exact per row, [`LatLong::row_pixel_solid_angle`]; other projections: the
-//! Jacobian averaged over a 4 × 4 grid in the pixel) and `Y` the Rec.709 luminance:
+//! (the Jacobian averaged over a 4 × 4 grid in the pixel) and `Y` the Rec.709 luminance:
 //! proportional to `Y ΔΩ` on smooth parts of the map, and positive wherever the bilinear filter of
 //! [`EnvironmentMap::radiance`] can be (its support is the 3×3 neighbourhood), so that the
-//! estimator stays unbiased with that filter. (The mean of the bilinear interpolant over
-//! each pixel, 3×3 weights ⅛, ¾, ⅛, samples a lone bright pixel with less variance, 0.38
-//! against 0.69 on the benchmark panorama's sun alone, but it gave the benchmark's HDRI
-//! image a higher error: relative RMSE 0.1047 against 0.0833 at 16 spp, same seed; these
-//! weights, which spend more samples around the sun, stay.)
+//! estimator stays unbiased with that filter.
 //!
-//! A pixel is drawn by inverting cumulative distributions, first a row from the row sums
+//! There a pixel is drawn by inverting cumulative distributions, first a row from the row sums
 //! (the marginal), then a column from that row's own table (the conditional; PBRT 4th ed.,
 //! §A.5.3): each table holds, in 32-bit fixed point, the first of the `2³²` values of a
 //! uniform `u32` that draw each entry, a binary search finds the entry of `u = b / 2³²`,
@@ -48,25 +52,29 @@
 //! # The `f32` path (latlong maps), laid out for the cache
 //! Rendering reads the sampler at every path vertex, at random places of a map much larger
 //! than a core's L2 cache, so its tables are packed to touch few cache lines:
-//! * a row's column table holds 8-byte slots: the column's first value (`u32`) beside the
-//!   `f32` density `p_uv` of its pixel, which the binary search's last step has read;
-//!   with low-discrepancy numbers, successive draws search nearby rows and columns;
-//! * the radiance for lighting and a binary16 copy of `p_uv` for MIS weights are four
-//!   binary16 numbers per pixel (8 bytes, half the size of `f32` texels), each channel
-//!   scaled by a power of two to fit binary16's range; lights divide by the `f32` density
-//!   and weigh with the binary16 one on both sides of MIS, so the weights still sum to 1;
+//! * the bilinear warp's tables ([`bilinear`]): `f32` node weights and each row's `f32`
+//!   cumulative integral, `W + 1` entries; a draw searches the blend of two rows' tables;
+//! * the radiance for lighting and a binary16 copy of the node weights for MIS weights are
+//!   four binary16 numbers per pixel (8 bytes, half the size of `f32` texels), each channel
+//!   scaled by a power of two to fit binary16's range; lights divide by the `f64` density
+//!   of the warp and weigh with the binary16 one, interpolated from the same four texels as
+//!   the radiance, on both sides of MIS, so the weights sum to 1 (up to the `f32` round
+//!   trip of the texture point through the direction, where the density is steep);
 //!   what is seen directly (camera rays) reads the map's own `f32` pixels;
 //! * [`EnvironmentSampler::start_draw`] / [`EnvironmentSampler::finish_draw`] split a
 //!   draw into its table reads and the rest, so that a caller can put independent work in
-//!   between; and a second row table over the upper hemisphere, weighted by `cos θ`
-//!   (`start_draw(bits, true)`), lets an up-facing surface spend no sample below its
-//!   horizon.
+//!   between; and a second distribution, its node rows weighted by `max(cos θ, 0)`
+//!   (`start_draw(bits, true)`), lets an up-facing surface spend next to no sample below
+//!   its horizon.
 
 use crate::environment::{rgb_luminance, EnvironmentMap};
 use crate::projection::{LatLong, Projection, ProjectionKind};
 use glam::{DVec3, Vec3A, Vec4};
 use rayon::prelude::*;
 use std::f64::consts::{PI, TAU};
+
+mod bilinear;
+use bilinear::BilinearWarp;
 
 /// The largest `f64` below 1, so that a sample `u = 1` stays inside the last bin.
 const ONE_MINUS_EPSILON: f64 = 1.0 - f64::EPSILON / 2.0;
@@ -170,9 +178,10 @@ pub struct EnvironmentDraw {
     offset: [f32; 2],
     /// Density over texture space of the pixel, under the row table drawn from.
     pdf_uv: f32,
-    /// `P'_row / P_row` of the pixel's row: 1 for the full table, the upper table's
-    /// ratio ([`EnvironmentSampler::start_draw`]) otherwise.
-    row_ratio: f32,
+    /// Texture point `(u, v)` drawn.
+    uv: [f32; 2],
+    /// Whether it was drawn from the upper distribution ([`EnvironmentSampler::start_draw`]).
+    upper: bool,
 }
 
 /// Binary16 (IEEE 754-2008 §3.6, 5 exponent and 10 fraction bits, bias 15) bit pattern of
@@ -277,15 +286,9 @@ pub struct EnvironmentSampler {
     /// One cumulative table over columns per row, `W` slots each, with each pixel's
     /// density over texture space `p_uv`, row-major.
     columns: Vec<ColumnSlot>,
-    /// Latlong maps with an even number of rows (`f32` path): a cumulative table over the
-    /// upper half's rows (`v < ½`, the directions with `d_y > 0`), each row's weight times
-    /// `cos θ` at its top edge, for surfaces facing up, which receive nothing from below
-    /// and the rest in proportion to `cos θ`; empty otherwise.
-    upper_rows: Vec<u32>,
-    /// `P'_row / P_row` of each upper row (its probability under `upper_rows` over that
-    /// under `rows`), so that the density of a pixel under the upper table is its `p_uv`
-    /// times this.
-    upper_ratio: Vec<f32>,
+    /// Latlong maps: the piecewise-bilinear distribution ([`bilinear`]), which replaces
+    /// `rows` and `columns` (empty then); `None` for other projections and black maps.
+    bilinear: Option<BilinearWarp>,
     /// Latlong maps: each pixel's scaled RGB radiance and `p_uv` in one 8-byte texel of
     /// four binary16 numbers ([`half_texels`]), row-major, for the `f32` path, so that a
     /// lookup reads the density for MIS weights with the bilinear taps (the pixel that a
@@ -414,16 +417,14 @@ impl EnvironmentSampler {
                 }
             })
             .collect();
+        if latlong {
+            return Self::new_latlong(map, &luminance);
+        }
         let wraps = map.wraps_horizontally();
         let mut weights = vec![0.0; w * h];
         weights.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-            let row_omega = LatLong::row_pixel_solid_angle(y as u32, width, height);
             for (x, weight) in row.iter_mut().enumerate() {
-                let omega = if latlong {
-                    row_omega
-                } else {
-                    pixel_domain_solid_angle(projection, x, y, width, height)
-                };
+                let omega = pixel_domain_solid_angle(projection, x, y, width, height);
                 if omega <= 0.0 {
                     continue;
                 }
@@ -451,8 +452,7 @@ impl EnvironmentSampler {
                 map,
                 rows: Vec::new(),
                 columns: Vec::new(),
-                upper_rows: Vec::new(),
-                upper_ratio: Vec::new(),
+                bilinear: None,
                 texels: Vec::new(),
                 texel_scale: Vec4::ZERO,
                 corner_angles: Vec::new(),
@@ -486,49 +486,44 @@ impl EnvironmentSampler {
                     };
                 }
             });
-        let pdf_uv: Vec<f32> = columns.iter().map(|c| c.pdf_uv).collect();
-        let (texels, texel_scale) = if latlong {
-            let scale = map.scale();
-            let rgb: Vec<[f32; 3]> = map.image().pixels().map(|p| p.map(|c| c * scale)).collect();
-            half_texels(&rgb, &pdf_uv).unwrap_or((Vec::new(), Vec4::ZERO))
-        } else {
-            (Vec::new(), Vec4::ZERO)
-        };
-        // The upper rows weighted by the cosine to +y at their top edge, `cos(π y / H)`,
-        // the largest in the row and positive in every upper row: an up-facing surface's
-        // irradiance integrand is L cos θ, so its light samples then follow it, up to the
-        // variation inside each row.
-        let upper: Vec<f64> = row_sums
-            .iter()
-            .take(h / 2)
-            .enumerate()
-            .map(|(y, &sum)| sum * (PI * y as f64 / h as f64).cos())
-            .collect();
-        let (upper_rows, upper_ratio) =
-            if !texels.is_empty() && h % 2 == 0 && upper.iter().sum::<f64>() > 0.0 {
-                let (table, upper_mass) = cdf_table(&upper);
-                // P' = m' / (H/2), P = m / H.
-                let ratio = upper_mass
-                    .iter()
-                    .zip(&row_mass)
-                    .map(|(&m_up, &m)| {
-                        if m > 0.0 {
-                            (2.0 * m_up / m) as f32
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect();
-                (table, ratio)
-            } else {
-                (Vec::new(), Vec::new())
-            };
         Self {
             map,
             rows,
             columns,
-            upper_rows,
-            upper_ratio,
+            bilinear: None,
+            corner_angles: Vec::new(),
+            texels: Vec::new(),
+            texel_scale: Vec4::ZERO,
+            total_weight,
+        }
+    }
+
+    /// [`Self::new`] for a latlong map: the piecewise-bilinear distribution of `Y sin θ`
+    /// ([`bilinear`]) with the `f32` path's texels and pixel-corner angles.
+    fn new_latlong(map: EnvironmentMap, luminance: &[f64]) -> Self {
+        let (width, height) = (map.image().width(), map.image().height());
+        let (w, h) = (width as usize, height as usize);
+        let Some(warp) = BilinearWarp::new(luminance, w, h, map.has_horizon_edge()) else {
+            return Self {
+                map,
+                rows: Vec::new(),
+                columns: Vec::new(),
+                bilinear: None,
+                texels: Vec::new(),
+                texel_scale: Vec4::ZERO,
+                corner_angles: Vec::new(),
+                total_weight: 0.0,
+            };
+        };
+        let scale = map.scale();
+        let rgb: Vec<[f32; 3]> = map.image().pixels().map(|p| p.map(|c| c * scale)).collect();
+        let (texels, texel_scale) =
+            half_texels(&rgb, warp.nodes()).unwrap_or((Vec::new(), Vec4::ZERO));
+        Self {
+            map,
+            rows: Vec::new(),
+            columns: Vec::new(),
+            bilinear: Some(warp),
             corner_angles: if !texels.is_empty() && w >= 64 && h >= 32 {
                 (0..w)
                     .map(|x| (TAU * (x as f64 / w as f64 - 0.5)).sin_cos())
@@ -540,7 +535,7 @@ impl EnvironmentSampler {
             },
             texels,
             texel_scale,
-            total_weight,
+            total_weight: 1.0,
         }
     }
 
@@ -590,13 +585,18 @@ impl EnvironmentSampler {
             });
         }
         let (width, height) = (self.map.image().width(), self.map.image().height());
-        let w = width as usize;
-        let (y, dv) = draw_cdf_f64(self.rows.len(), |s| self.rows[s], u1);
-        let row = &self.columns[y * w..(y + 1) * w];
-        let (x, du) = draw_cdf_f64(w, |s| row[s].start, u2);
-        let pdf_uv = row[x].pdf_uv;
-        let u = (x as f64 + du) / f64::from(width);
-        let v = (y as f64 + dv) / f64::from(height);
+        let (u, v, pdf_uv) = if let Some(warp) = &self.bilinear {
+            let s = warp.sample(u1, u2, false)?;
+            (s.u, s.v, s.pdf_uv)
+        } else {
+            let w = width as usize;
+            let (y, dv) = draw_cdf_f64(self.rows.len(), |s| self.rows[s], u1);
+            let row = &self.columns[y * w..(y + 1) * w];
+            let (x, du) = draw_cdf_f64(w, |s| row[s].start, u2);
+            let u = (x as f64 + du) / f64::from(width);
+            let v = (y as f64 + dv) / f64::from(height);
+            (u, v, f64::from(row[x].pdf_uv))
+        };
         let (local, jacobian) = if self.map.kind() == ProjectionKind::LatLong {
             // The inverse map of `LatLong::uv_to_direction`, keeping sin θ for J = 2π² sin θ.
             let (sin_t, cos_t) = (PI * v).sin_cos();
@@ -618,7 +618,7 @@ impl EnvironmentSampler {
         }
         Some(EnvironmentSample {
             direction,
-            pdf_solid_angle: f64::from(pdf_uv) / jacobian,
+            pdf_solid_angle: pdf_uv / jacobian,
             rgb_radiance: self.map.bilinear_uv(u, v),
         })
     }
@@ -644,6 +644,9 @@ impl EnvironmentSampler {
     fn pdf_at(&self, u: f64, v: f64, jacobian: f64) -> f64 {
         if jacobian <= 0.0 {
             return 0.0;
+        }
+        if let Some(warp) = &self.bilinear {
+            return warp.pdf_uv(u, v, false) / jacobian;
         }
         let (x, y) = self.map.pixel_at(u, v);
         let pdf_uv =
@@ -710,35 +713,42 @@ impl EnvironmentSampler {
     /// ([`Self::radiance_mis_pdf_f32`] with the same `upper`).
     #[inline]
     pub fn start_draw(&self, bits: [u32; 2], upper: bool) -> EnvironmentDraw {
-        if self.texels.is_empty() {
-            return EnvironmentDraw {
-                bits,
-                pixel: [0; 2],
-                offset: [0.0; 2],
-                pdf_uv: 0.0,
-                row_ratio: 1.0,
-            };
-        }
-        let w = self.map.image().width() as usize;
-        let upper = upper && self.has_upper_rows();
-        let rows = if upper { &self.upper_rows } else { &self.rows };
-        let (y, dv) = draw_cdf(rows.len(), |s| rows[s], bits[0]);
-        let row = &self.columns[y * w..(y + 1) * w];
-        let (x, du) = draw_cdf(w, |s| row[s].start, bits[1]);
-        let row_ratio = if upper { self.upper_ratio[y] } else { 1.0 };
+        let empty = EnvironmentDraw {
+            bits,
+            pixel: [0; 2],
+            offset: [0.0; 2],
+            pdf_uv: 0.0,
+            uv: [0.0; 2],
+            upper: false,
+        };
+        let Some(warp) = self.bilinear.as_ref().filter(|_| !self.texels.is_empty()) else {
+            return empty;
+        };
+        let upper = upper && warp.has_upper();
+        let [u1, u2] = bits.map(|b| (f64::from(b) + 0.5) / FULL_RANGE as f64);
+        let Some(s) = warp.sample(u1, u2, upper) else {
+            return empty;
+        };
+        let (w, h) = (self.map.image().width(), self.map.image().height());
+        let (fx, fy) = (s.u * f64::from(w), s.v * f64::from(h));
+        let (x, y) = ((fx as u32).min(w - 1), (fy as u32).min(h - 1));
         EnvironmentDraw {
             bits,
-            pixel: [x as u32, y as u32],
-            offset: [du, dv],
-            pdf_uv: self.columns[y * w + x].pdf_uv * row_ratio,
-            row_ratio,
+            pixel: [x, y],
+            offset: [
+                (fx - f64::from(x)).clamp(0.0, ONE_MINUS_EPSILON) as f32,
+                (fy - f64::from(y)).clamp(0.0, ONE_MINUS_EPSILON) as f32,
+            ],
+            pdf_uv: s.pdf_uv as f32,
+            uv: [s.u as f32, s.v as f32],
+            upper,
         }
     }
 
     /// Whether [`Self::start_draw`] has the upper rows' table (latlong maps with an even
     /// number of rows and light above the horizon, on the `f32` path).
     pub fn has_upper_rows(&self) -> bool {
-        !self.upper_rows.is_empty()
+        !self.texels.is_empty() && self.bilinear.as_ref().is_some_and(BilinearWarp::has_upper)
     }
 
     /// The second half of [`Self::sample_bits`]: the direction, `accept`, the radiance.
@@ -757,12 +767,14 @@ impl EnvironmentSampler {
                 rgb_radiance: s.rgb_radiance,
             });
         }
+        if draw.pdf_uv <= 0.0 {
+            return None;
+        }
         let (width, height) = (self.map.image().width(), self.map.image().height());
         let w = width as usize;
         let [x, y] = draw.pixel.map(|c| c as usize);
         let [du, dv] = draw.offset;
-        let u = (x as f32 + du) / width as f32;
-        let v = (y as f32 + dv) / height as f32;
+        let [u, v] = draw.uv;
         // The inverse map of `LatLong::uv_to_direction`, keeping sin θ for J = 2π² sin θ:
         // θ = π v, φ = 2π (u − ½), from the tabulated pixel corners.
         let ((sin_t, cos_t), (sin_p, cos_p)) = if self.corner_angles.is_empty() {
@@ -787,13 +799,12 @@ impl EnvironmentSampler {
         if !accept(direction) {
             return None;
         }
-        let i = y * w + x;
-        let rgb = self.texel_bilinear(u, v);
+        let texel = self.texel_bilinear(u, v, draw.upper);
         Some(EnvironmentSampleF32 {
             direction,
             pdf_solid_angle: draw.pdf_uv / jacobian,
-            mis_pdf_solid_angle: self.texel(i).w * draw.row_ratio / jacobian,
-            rgb_radiance: [rgb.x, rgb.y, rgb.z],
+            mis_pdf_solid_angle: texel.w / jacobian,
+            rgb_radiance: [texel.x, texel.y, texel.z],
         })
     }
 
@@ -802,8 +813,9 @@ impl EnvironmentSampler {
     /// mis_pdf_solid_angle`, within 2⁻¹¹ of [`Self::pdf_f32`]), in `f32`, mapping `d` to
     /// texture space once (latlong maps; others convert to the `f64` path, where the MIS
     /// density is the exact one): the texture point by [`LatLong::direction_to_uv_f32`],
-    /// the density `p_uv / (2π² sin θ)` with `sin θ = √(1 − d_y²)`. With `upper`, the
-    /// density of [`Self::start_draw`]'s upper table (0 below the horizon).
+    /// radiance and `p_uv` from the same four binary16 texels, the density
+    /// `p_uv / (2π² sin θ)` with `sin θ = √(1 − d_y²)`. With `upper`, the density of
+    /// [`Self::start_draw`]'s upper distribution.
     pub fn radiance_mis_pdf_f32(&self, d: Vec3A, upper: bool) -> ([f32; 3], f32) {
         if self.texels.is_empty() {
             let (r, p) = self.radiance_pdf(d.as_dvec3());
@@ -812,21 +824,14 @@ impl EnvironmentSampler {
         let Some((u, v, sin_t)) = LatLong::direction_to_uv_f32(self.map.world_to_map_f32(d)) else {
             return ([0.0; 3], 0.0);
         };
-        let rgb = self.texel_bilinear(u, v);
-        let pdf = self
-            .latlong_pixel(u, v, sin_t)
-            .map_or(0.0, |(i, jacobian)| {
-                let ratio = if upper && self.has_upper_rows() {
-                    self.upper_ratio
-                        .get(i / self.map.image().width() as usize)
-                        .copied()
-                        .unwrap_or(0.0)
-                } else {
-                    1.0
-                };
-                self.texel(i).w * ratio / jacobian
-            });
-        ([rgb.x, rgb.y, rgb.z], pdf)
+        let texel = self.texel_bilinear(u, v, upper && self.has_upper_rows());
+        let jacobian = LATLONG_JACOBIAN_OVER_SIN as f32 * sin_t;
+        let pdf = if jacobian > 0.0 {
+            texel.w / jacobian
+        } else {
+            0.0
+        };
+        ([texel.x, texel.y, texel.z], pdf)
     }
 
     /// [`EnvironmentMap::radiance_f32`]: the map's own `f32` pixels, not the binary16
@@ -838,22 +843,35 @@ impl EnvironmentSampler {
     }
 
     /// Texel `i` decoded: scaled RGB radiance, W·m⁻²·sr⁻¹, and `p_uv` (rounded to binary16).
-    #[inline]
+    #[cfg(test)]
     fn texel(&self, i: usize) -> Vec4 {
         Vec4::from_array(self.texels[i].map(f16_scaled)) * self.texel_scale
     }
 
-    /// The bilinear filter of [`EnvironmentMap::radiance`] over the texels (all four
-    /// channels; the fourth is meaningless).
+    /// The bilinear filter of [`EnvironmentMap::radiance`] over the texels: RGB radiance
+    /// and, fourth, `p_uv` of the whole-sphere or (`upper`) the upper distribution, the
+    /// blend of the two node rows' interpolants weighted by their row factors (rounded to
+    /// binary16: the density for MIS weights).
     #[inline]
-    fn texel_bilinear(&self, u: f32, v: f32) -> Vec4 {
+    fn texel_bilinear(&self, u: f32, v: f32, upper: bool) -> Vec4 {
         let ([i00, i10, i01, i11], tx, ty) = self.map.bilinear_taps(u, v);
         let t = &self.texels;
         let raw = |i: usize| Vec4::from_array(t[i].map(f16_scaled));
         let (p00, p10, p01, p11) = (raw(i00), raw(i10), raw(i01), raw(i11));
         let top = p00 + tx * (p10 - p00);
         let bottom = p01 + tx * (p11 - p01);
-        (top + ty * (bottom - top)) * self.texel_scale
+        let mut texel = (top + ty * (bottom - top)) * self.texel_scale;
+        if upper {
+            if let Some(warp) = &self.bilinear {
+                let w = self.map.image().width() as usize;
+                let (ka, kb) = (
+                    warp.row_factor(i00 / w, true) as f32,
+                    warp.row_factor(i01 / w, true) as f32,
+                );
+                texel.w = ((1.0 - ty) * ka * top.w + ty * kb * bottom.w) * self.texel_scale.w;
+            }
+        }
+        texel
     }
 
     /// [`Self::pdf`] in `f32` (see [`Self::radiance_mis_pdf_f32`]), from the `f32` `p_uv`.
@@ -861,23 +879,17 @@ impl EnvironmentSampler {
         if self.texels.is_empty() {
             return self.pdf(d.as_dvec3()) as f32;
         }
-        LatLong::direction_to_uv_f32(self.map.world_to_map_f32(d))
-            .and_then(|(u, v, sin_t)| self.latlong_pixel(u, v, sin_t))
-            .map_or(0.0, |(i, jacobian)| self.columns[i].pdf_uv / jacobian)
-    }
-
-    /// Latlong pixel (row-major index) that texture point `(u, v)` falls in and the
-    /// Jacobian `2π² sin θ` there, `sin θ = sin_t`; `None` where the Jacobian is 0.
-    #[inline]
-    fn latlong_pixel(&self, u: f32, v: f32, sin_t: f32) -> Option<(usize, f32)> {
-        let jacobian = LATLONG_JACOBIAN_OVER_SIN as f32 * sin_t;
-        if jacobian <= 0.0 {
-            return None;
-        }
-        let (w, h) = (self.map.image().width(), self.map.image().height());
-        let x = ((u * w as f32).max(0.0) as u32).min(w - 1);
-        let y = ((v * h as f32).max(0.0) as u32).min(h - 1);
-        Some((y as usize * w as usize + x as usize, jacobian))
+        let Some(warp) = &self.bilinear else {
+            return 0.0;
+        };
+        LatLong::direction_to_uv_f32(self.map.world_to_map_f32(d)).map_or(0.0, |(u, v, sin_t)| {
+            let jacobian = LATLONG_JACOBIAN_OVER_SIN as f32 * sin_t;
+            if jacobian > 0.0 {
+                warp.pdf_uv(f64::from(u), f64::from(v), false) as f32 / jacobian
+            } else {
+                0.0
+            }
+        })
     }
 }
 
@@ -1226,10 +1238,12 @@ mod tests {
     fn draws_are_monotonic() {
         let sampler = EnvironmentSampler::new(sky_map(ProjectionKind::LatLong, 64));
         let (w, h) = (64.0f32, 32.0f32);
+        // `u` in the frame of the node columns, `(u W − ½) mod W`, in which the cells between
+        // node columns (the last one straddles `u = 0`) follow each other without a wrap.
         let uv = |bits: [u32; 2]| {
             let d = sampler.start_draw(bits, false);
             (
-                (d.pixel[0] as f32 + d.offset[0]) / w,
+                (d.pixel[0] as f32 + d.offset[0] - 0.5).rem_euclid(w),
                 (d.pixel[1] as f32 + d.offset[1]) / h,
             )
         };
@@ -1328,13 +1342,14 @@ mod tests {
         }
         let dim = sampler.texel(0);
         assert!((dim.x - 1.0).abs() < 1e-3, "{}", dim.x);
-        assert!((t.w / sampler.columns[3 * 16 + 5].pdf_uv - 1.0).abs() < 4.9e-4);
+        let node = sampler.bilinear.as_ref().unwrap().nodes()[3 * 16 + 5];
+        assert!((t.w / node - 1.0).abs() < 4.9e-4);
     }
 
-    /// The upper-rows table draws only directions above the horizon, with the density
-    /// (and, to binary16 rounding, the MIS density) that `radiance_mis_pdf_f32(d, true)`
-    /// gives; that density integrates to 1 (midpoint quadrature) and vanishes below the
-    /// horizon; and its estimate of ∫ Y cos⁺ dω about +y (an up-facing surface's
+    /// The upper distribution draws directions above the horizon (and a few in the half
+    /// row under it, where its bilinear weights fall to 0), with the density (and, to
+    /// binary16 rounding, the MIS density) that `radiance_mis_pdf_f32(d, true)` gives;
+    /// that density integrates to 1 (midpoint quadrature) and vanishes at the nadir; and its estimate of ∫ Y cos⁺ dω about +y (an up-facing surface's
     /// irradiance) agrees with the full table's within 4 standard errors, with less than
     /// 0.85 times its variance (the table follows Y cos θ; 0.78 measured).
     #[test]
@@ -1348,7 +1363,7 @@ mod tests {
         let bits = |rng: &mut SplitMix| (rng.next() * 4_294_967_296.0) as u32;
         let n = 20_000;
         let mut stats = [[0.0f64; 2]; 2];
-        let mut border = 0;
+        let (mut moved, mut below) = (0, 0);
         for (upper, stat) in [false, true].into_iter().zip(&mut stats) {
             for _ in 0..n {
                 let draw = sampler.start_draw([bits(&mut rng), bits(&mut rng)], upper);
@@ -1356,22 +1371,28 @@ mod tests {
                     continue;
                 };
                 let value = if upper {
-                    assert!(s.direction.y > 0.0, "{:?}", s.direction);
-                    let (_, p) = sampler.radiance_mis_pdf_f32(s.direction, true);
-                    if draw.offset.iter().any(|&o| o > 0.9999) {
-                        // On a pixel's far border the `f32` texture point can round into
-                        // the next pixel, whose density differs (`f32_path_matches_f64`).
-                        border += 1;
-                    } else {
+                    if s.direction.y <= 0.0 {
+                        // The cell between the last node row above the horizon and the
+                        // first below (weight 0) reaches half a row under the horizon.
+                        below += 1;
                         assert!(
-                            (p / s.mis_pdf_solid_angle - 1.0).abs() < 1e-4,
-                            "{p} vs {} at {:?}, {draw:?}",
-                            s.mis_pdf_solid_angle,
+                            s.direction.y > -(PI / 32.0).sin() as f32,
+                            "{:?}",
                             s.direction
                         );
-                        assert!((p / s.pdf_solid_angle - 1.0).abs() < 6e-4);
                     }
-                    rgb_luminance(s.rgb_radiance) * f64::from(s.direction.y / s.pdf_solid_angle)
+                    let (_, p) = sampler.radiance_mis_pdf_f32(s.direction, true);
+                    // The density is continuous, but steep at the sun's edge, where the
+                    // `f32` round trip through the direction (`direction_to_uv_f32`'s
+                    // polynomial arctangent) moves the texture point a little.
+                    let rel = (p / s.mis_pdf_solid_angle - 1.0).abs();
+                    assert!(rel < 1e-3, "{p} vs {} at {draw:?}", s.mis_pdf_solid_angle);
+                    if rel > 1e-4 {
+                        moved += 1;
+                    }
+                    assert!((p / s.pdf_solid_angle - 1.0).abs() < 1.5e-3);
+                    rgb_luminance(s.rgb_radiance)
+                        * f64::from(s.direction.y.max(0.0) / s.pdf_solid_angle)
                 } else {
                     rgb_luminance(s.rgb_radiance)
                         * f64::from(s.direction.y.max(0.0) / s.pdf_solid_angle)
@@ -1392,7 +1413,11 @@ mod tests {
         // Following L cos θ rather than L, the upper table's estimate is less noisy.
         assert!(v_up < 0.85 * v_full, "variance {v_up} vs {v_full}");
         // Two offsets each above 0.9999 with probability 10⁻⁴: about 4 in 20 000.
-        assert!(border <= 16, "{border} of {n} on a pixel border");
+        // 1 of 20 000 measured beyond 10⁻⁴.
+        assert!(moved <= 16, "{moved} of {n} moved");
+        // The linear tail below the horizon holds a small fraction of the density (4 of
+        // 20 000 measured).
+        assert!(below < n / 100, "{below} of {n} below the horizon");
     }
 
     /// `rotate_small` against the library's `sin_cos` of the sum, over the whole circle

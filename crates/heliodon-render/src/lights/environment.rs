@@ -258,7 +258,7 @@ mod tests {
         let light = EnvironmentLight::new(EnvironmentSampler::new(map));
         let mut rng = Rng::for_sample(4, 5, 6);
         let n = 20_000;
-        let mut e = 0.0f64;
+        let (mut e, mut e2) = (0.0f64, 0.0f64);
         for _ in 0..n {
             let Some(s) = light.sample_rng(&mut rng) else {
                 continue;
@@ -272,11 +272,16 @@ mod tests {
             assert!((mis_pdf / s.mis_pdf - 1.0).abs() < 1e-4);
             assert!((radiance - s.radiance).abs().max_element() < 1e-4);
             assert!((light.pdf(s.wi) / s.pdf - 1.0).abs() < 1e-4);
-            e += f64::from(s.radiance.x * s.wi.y.max(0.0) / s.pdf);
+            let value = f64::from(s.radiance.x * s.wi.y.max(0.0) / s.pdf);
+            e += value;
+            e2 += value * value;
         }
         let e = e / f64::from(n);
-        // The density is uniform up to the piecewise-constant sin θ of each row, so the
-        // estimate is within a few tenths of a percent of π · 2.
-        assert!((e / (std::f64::consts::PI * 2.0) - 1.0).abs() < 0.01, "{e}");
+        let sigma = ((e2 / f64::from(n) - e * e) / f64::from(n)).sqrt();
+        // The density is near uniform over the sphere, so half the samples fall below the
+        // plane: one standard error is about 0.9 % of π · 2 (independent PCG numbers).
+        let want = std::f64::consts::PI * 2.0;
+        assert!((e - want).abs() < 4.0 * sigma, "{e} ± {sigma} vs {want}");
+        assert!(sigma / want < 0.012, "{sigma}");
     }
 }

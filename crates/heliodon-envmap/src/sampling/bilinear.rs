@@ -68,10 +68,11 @@ pub(super) struct BilinearWarp {
     /// `[0, 1]²`: the whole sphere's density over texture space `p_uv` at each pixel
     /// centre, row-major.
     nodes: Vec<f32>,
-    /// For each row, `W + 1` entries: `S_y(x) = Σ_{j<x} (n_{y,j} + n_{y,j+1}) / 2`, the
-    /// cumulative integral of its interpolant over the cells `j` between node columns `j`
-    /// and `j + 1` (wrapping), in units of `1 / W`.
-    cumulative: Vec<f32>,
+    /// For each row, `W + 1` entries `[S_y(x), n_{y, x mod W}]`: the cumulative integral
+    /// `S_y(x) = Σ_{j<x} (n_{y,j} + n_{y,j+1}) / 2` of its interpolant over the cells `j`
+    /// between node columns `j` and `j + 1` (wrapping), in units of `1 / W`, beside the
+    /// node weight, so that the draw's last search steps have read the nodes of its cell.
+    cumulative: Vec<[f32; 2]>,
     /// Mean node weight of each row, `S_y(W) / W`: the row interpolant's integral over `u`.
     row_mean: Vec<f64>,
     segments: Vec<Segment>,
@@ -167,10 +168,11 @@ impl BilinearWarp {
         let mut cumulative = Vec::with_capacity((w + 1) * h);
         for row in nodes.chunks(w) {
             let mut sum = 0.0f64;
-            cumulative.push(0.0);
+            cumulative.push([0.0, row[0]]);
             for x in 0..w {
-                sum += 0.5 * (f64::from(row[x]) + f64::from(row[(x + 1) % w]));
-                cumulative.push(sum as f32);
+                let next = row[(x + 1) % w];
+                sum += 0.5 * (f64::from(row[x]) + f64::from(next));
+                cumulative.push([sum as f32, next]);
             }
         }
         let mut warp = Self {
@@ -270,7 +272,7 @@ impl BilinearWarp {
         let w = self.width;
         let sa = &self.cumulative[seg.a * (w + 1)..(seg.a + 1) * (w + 1)];
         let sb = &self.cumulative[seg.b * (w + 1)..(seg.b + 1) * (w + 1)];
-        let c = |x: usize| wa * f64::from(sa[x]) + wb * f64::from(sb[x]);
+        let c = |x: usize| wa * f64::from(sa[x][0]) + wb * f64::from(sb[x][0]);
         let total = c(w);
         if total.is_nan() || total <= 0.0 {
             return None;
@@ -285,13 +287,8 @@ impl BilinearWarp {
             }
             len -= half;
         }
-        let x1 = if x + 1 == w { 0 } else { x + 1 };
-        let (na, nb) = (
-            &self.nodes[seg.a * w..(seg.a + 1) * w],
-            &self.nodes[seg.b * w..(seg.b + 1) * w],
-        );
-        let g0 = wa * f64::from(na[x]) + wb * f64::from(nb[x]);
-        let g1 = wa * f64::from(na[x1]) + wb * f64::from(nb[x1]);
+        let g0 = wa * f64::from(sa[x][1]) + wb * f64::from(sb[x][1]);
+        let g1 = wa * f64::from(sa[x + 1][1]) + wb * f64::from(sb[x + 1][1]);
         let (c0, c1) = (c(x), c(x + 1));
         let r = if c1 > c0 {
             ((target - c0) / (c1 - c0)).clamp(0.0, ONE_MINUS_EPSILON)

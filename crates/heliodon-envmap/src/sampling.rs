@@ -2,11 +2,11 @@
 //!
 //! **Latlong maps** (the renderer's environments) are sampled with the density that is the
 //! bilinear interpolant of node weights `Y sin θ` at the pixel centres, on the same lattice
-//! as the radiance filter ([`bilinear`]: Mitsuba 3's piecewise-bilinear `Marginal2D`
+//! as the radiance filter (`sampling/bilinear.rs`: Mitsuba 3's piecewise-bilinear `Marginal2D`
 //! warp), so that a light sample's `L / p` is constant up to colour and `sin θ` inside a
-//! cell. With the earlier piecewise-constant pixel weights below, the benchmark's HDRI
-//! scene (the sun in the map) had relative RMSE 0.0833 at 16 spp; with this warp see
-//! `bench/mitsuba/README.md`.
+//! cell. On the Mitsuba benchmark's HDRI scene (the sun in the map, 16 spp, same seed) the
+//! relative RMSE fell from 0.0833 with the piecewise-constant pixel weights below to 0.0644
+//! (`bench/mitsuba/README.md`).
 //!
 //! **Other projections** have a density piecewise constant over texture space `[0, 1]²`,
 //! one value per pixel (as pbrt-v4's `PiecewiseConstant2D`, Pharr, Jakob and Humphreys,
@@ -52,7 +52,7 @@
 //! # The `f32` path (latlong maps), laid out for the cache
 //! Rendering reads the sampler at every path vertex, at random places of a map much larger
 //! than a core's L2 cache, so its tables are packed to touch few cache lines:
-//! * the bilinear warp's tables ([`bilinear`]): `f32` node weights and each row's `f32`
+//! * the bilinear warp's tables (`sampling/bilinear.rs`): `f32` node weights and each row's `f32`
 //!   cumulative integral, `W + 1` entries; a draw searches the blend of two rows' tables;
 //! * the radiance for lighting and a binary16 copy of the node weights for MIS weights are
 //!   four binary16 numbers per pixel (8 bytes, half the size of `f32` texels), each channel
@@ -176,7 +176,7 @@ pub struct EnvironmentDraw {
     pixel: [u32; 2],
     /// Offsets `(du, dv)` inside the pixel, in `[0, 1)`.
     offset: [f32; 2],
-    /// Density over texture space of the pixel, under the row table drawn from.
+    /// Density over texture space `p_uv` of the point, under the distribution drawn from.
     pdf_uv: f32,
     /// Texture point `(u, v)` drawn.
     uv: [f32; 2],
@@ -683,14 +683,13 @@ impl EnvironmentSampler {
     }
 
     /// [`Self::sample_accepting`] in `f32`, from two 32-bit uniform random numbers
-    /// `bits = [b₁, b₂]` (`uᵢ = bᵢ / 2³²`): `b₁` picks the row and the vertical offset
-    /// (in integers, from the row table), `b₂` the column and the horizontal offset. For a
-    /// latlong map the whole draw is `f32` and reads the row's column table, the pixel's
-    /// `f32` density and the four binary16 texels around the point;
-    /// other projections and the uniform fallback take the `f64` path with
-    /// `uᵢ = (bᵢ + ½) / 2³²`. The density reported is the one [`Self::pdf_f32`] gives for
-    /// the direction, the MIS density the one [`Self::radiance_mis_pdf_f32`] gives (both
-    /// up to the `f32` rounding of the round trip through the direction, on pixel borders).
+    /// `bits = [b₁, b₂]` (`uᵢ = (bᵢ + ½) / 2³²`): `b₁` picks `v`, `b₂` `u`. For a latlong
+    /// map the draw is the bilinear warp's (`sampling/bilinear.rs`), the direction `f32` from the
+    /// tabulated pixel corners and the radiance from the four binary16 texels around the
+    /// point; other projections and the uniform fallback take the `f64` path. The density
+    /// reported is the one [`Self::pdf_f32`] gives for the direction, the MIS density the
+    /// one [`Self::radiance_mis_pdf_f32`] gives (both up to the `f32` round trip of the
+    /// texture point through the direction, times the density's slope there).
     pub fn sample_bits(
         &self,
         bits: [u32; 2],
@@ -699,17 +698,17 @@ impl EnvironmentSampler {
         self.finish_draw(self.start_draw(bits, false), accept)
     }
 
-    /// The first half of [`Self::sample_bits`]: the row, the column and the pixel's
-    /// density, read from the tables. A caller with independent work (shading the
+    /// The first half of [`Self::sample_bits`]: the texture point and its density, read
+    /// from the tables. A caller with independent work (shading the
     /// surface, sampling its BSDF) does it before [`Self::finish_draw`], so that these
     /// memory reads complete meanwhile.
     ///
-    /// With `upper` (and [`Self::has_upper_rows`]) the row comes from the table over the
-    /// upper half's rows only, weighted by `cos θ`, for a surface facing up (`+y` in the
-    /// map's frame, which the rotation about `y` keeps): no sample is spent below its
-    /// horizon, and rows count as much as they light the surface. This is another
-    /// light-sampling distribution, with density `p_uv P'_row / P_row` above the horizon
-    /// and 0 below; weight escaped rays against the same one
+    /// With `upper` (and [`Self::has_upper_rows`]) the point comes from the distribution
+    /// whose node rows are weighted by `max(cos θ, 0)`, for a surface facing up (`+y` in
+    /// the map's frame, which the rotation about `y` keeps): rows count as much as they
+    /// light the surface, and only the half row under the horizon next to the last
+    /// weighted node row gets samples below it. This is another light-sampling
+    /// distribution; weight escaped rays against the same one
     /// ([`Self::radiance_mis_pdf_f32`] with the same `upper`).
     #[inline]
     pub fn start_draw(&self, bits: [u32; 2], upper: bool) -> EnvironmentDraw {
@@ -745,8 +744,8 @@ impl EnvironmentSampler {
         }
     }
 
-    /// Whether [`Self::start_draw`] has the upper rows' table (latlong maps with an even
-    /// number of rows and light above the horizon, on the `f32` path).
+    /// Whether [`Self::start_draw`] has the upper distribution (latlong maps with light
+    /// above the horizon, on the `f32` path).
     pub fn has_upper_rows(&self) -> bool {
         !self.texels.is_empty() && self.bilinear.as_ref().is_some_and(BilinearWarp::has_upper)
     }

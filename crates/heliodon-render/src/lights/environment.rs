@@ -135,7 +135,7 @@ impl EnvironmentLight {
     /// within 2⁻¹¹ of [`EnvironmentLight::pdf`]) of `dir` together, mapping the direction
     /// to the map once: (radiance, solid-angle pdf).
     ///
-    /// With `upper`, the pdf of [`EnvironmentLight::start_sample`]'s upper table.
+    /// With `upper`, the pdf of [`EnvironmentLight::start_sample`]'s upper distribution.
     pub fn eval_pdf(&self, dir: Vec3A, upper: bool) -> (Vec3A, f32) {
         let (radiance, pdf) = self.sampler.radiance_mis_pdf_f32(dir, upper);
         (self.in_band(dir).unwrap_or(Vec3A::from(radiance)), pdf)
@@ -163,14 +163,14 @@ impl EnvironmentLight {
 
     /// The first half of [`EnvironmentLight::sample_u32`] (from the same two 32-bit
     /// uniforms `bits`): the table reads, which the caller overlaps with independent work before
-    /// [`EnvironmentLight::finish_sample`]. With `upper`, from the table over the
-    /// directions above the horizon (`heliodon_envmap`'s `EnvironmentSampler::start_draw`),
+    /// [`EnvironmentLight::finish_sample`]. With `upper`, from the distribution weighted by
+    /// the cosine to the zenith (`heliodon_envmap`'s `EnvironmentSampler::start_draw`),
     /// for a surface facing up; weight with [`EnvironmentLight::eval_pdf`]'s same `upper`.
     pub fn start_sample(&self, bits: [u32; 2], upper: bool) -> EnvironmentDraw {
         self.sampler.start_draw(bits, upper)
     }
 
-    /// Whether [`EnvironmentLight::start_sample`] can draw from the upper table (else
+    /// Whether [`EnvironmentLight::start_sample`] can draw from the upper distribution (else
     /// `upper` is ignored).
     pub fn has_upper_table(&self) -> bool {
         self.sampler.has_upper_rows()

@@ -135,7 +135,7 @@ impl EnvironmentLight {
     /// within 2⁻¹¹ of [`EnvironmentLight::pdf`]) of `dir` together, mapping the direction
     /// to the map once: (radiance, solid-angle pdf).
     ///
-    /// With `upper`, the pdf of [`EnvironmentLight::start_sample`]'s upper table.
+    /// With `upper`, the pdf of [`EnvironmentLight::start_sample`]'s upper distribution.
     pub fn eval_pdf(&self, dir: Vec3A, upper: bool) -> (Vec3A, f32) {
         let (radiance, pdf) = self.sampler.radiance_mis_pdf_f32(dir, upper);
         (self.in_band(dir).unwrap_or(Vec3A::from(radiance)), pdf)
@@ -163,14 +163,14 @@ impl EnvironmentLight {
 
     /// The first half of [`EnvironmentLight::sample_u32`] (from the same two 32-bit
     /// uniforms `bits`): the table reads, which the caller overlaps with independent work before
-    /// [`EnvironmentLight::finish_sample`]. With `upper`, from the table over the
-    /// directions above the horizon (`heliodon_envmap`'s `EnvironmentSampler::start_draw`),
+    /// [`EnvironmentLight::finish_sample`]. With `upper`, from the distribution weighted by
+    /// the cosine to the zenith (`heliodon_envmap`'s `EnvironmentSampler::start_draw`),
     /// for a surface facing up; weight with [`EnvironmentLight::eval_pdf`]'s same `upper`.
     pub fn start_sample(&self, bits: [u32; 2], upper: bool) -> EnvironmentDraw {
         self.sampler.start_draw(bits, upper)
     }
 
-    /// Whether [`EnvironmentLight::start_sample`] can draw from the upper table (else
+    /// Whether [`EnvironmentLight::start_sample`] can draw from the upper distribution (else
     /// `upper` is ignored).
     pub fn has_upper_table(&self) -> bool {
         self.sampler.has_upper_rows()
@@ -258,7 +258,7 @@ mod tests {
         let light = EnvironmentLight::new(EnvironmentSampler::new(map));
         let mut rng = Rng::for_sample(4, 5, 6);
         let n = 20_000;
-        let mut e = 0.0f64;
+        let (mut e, mut e2) = (0.0f64, 0.0f64);
         for _ in 0..n {
             let Some(s) = light.sample_rng(&mut rng) else {
                 continue;
@@ -272,11 +272,16 @@ mod tests {
             assert!((mis_pdf / s.mis_pdf - 1.0).abs() < 1e-4);
             assert!((radiance - s.radiance).abs().max_element() < 1e-4);
             assert!((light.pdf(s.wi) / s.pdf - 1.0).abs() < 1e-4);
-            e += f64::from(s.radiance.x * s.wi.y.max(0.0) / s.pdf);
+            let value = f64::from(s.radiance.x * s.wi.y.max(0.0) / s.pdf);
+            e += value;
+            e2 += value * value;
         }
         let e = e / f64::from(n);
-        // The density is uniform up to the piecewise-constant sin θ of each row, so the
-        // estimate is within a few tenths of a percent of π · 2.
-        assert!((e / (std::f64::consts::PI * 2.0) - 1.0).abs() < 0.01, "{e}");
+        let sigma = ((e2 / f64::from(n) - e * e) / f64::from(n)).sqrt();
+        // The density is near uniform over the sphere, so half the samples fall below the
+        // plane: one standard error is about 0.9 % of π · 2 (independent PCG numbers).
+        let want = std::f64::consts::PI * 2.0;
+        assert!((e - want).abs() < 4.0 * sigma, "{e} ± {sigma} vs {want}");
+        assert!(sigma / want < 0.012, "{sigma}");
     }
 }

@@ -16,6 +16,7 @@ import os
 import pathlib
 import struct
 import subprocess
+import tomllib
 import zlib
 
 import pytest
@@ -45,6 +46,7 @@ output = "ball.exr"
 
 [tonemap]
 operator = "reinhard2002"
+params = { key = 0.25 }
 
 [[shape]]
 type = "plane"
@@ -216,6 +218,9 @@ def test_view_in_a_browser(server):
                       "Sky model", "Turbidity", "Sun", "Exposure", "Tone mapping"]:
             assert page.get_by_label(label, exact=True).is_visible(), label
         wait_converged(page)
+        # The page starts with the scene's own [tonemap]: Reinhard 2002 with key 0.25.
+        assert page.get_by_label("Tone mapping", exact=True).input_value() == "reinhard2002"
+        assert page.get_by_label("Key a", exact=True).input_value() == "0.25"
         w, h, noon = canvas_rgb(page)
         assert (w, h) == (160, 90)
         noon_shadow = shadow_centroid_x(w, h, noon)
@@ -307,6 +312,9 @@ def test_view_in_a_browser(server):
 
     scene_file = folder / saved["file"]
     assert scene_file.is_file() and scene_file.parent == folder
+    # "Save scene" writes the page's tone mapping back.
+    tonemap = tomllib.loads(scene_file.read_text())["tonemap"]
+    assert tonemap["operator"] == "reinhard2002" and tonemap["params"]["key"] > 0, tonemap
     report = subprocess.run(
         [str(BIN), "render", str(scene_file), "--json"],
         capture_output=True, text=True, check=True,

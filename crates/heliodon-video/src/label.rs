@@ -11,6 +11,14 @@ pub fn label_scale(height: u32) -> u32 {
     (height / 180).max(1)
 }
 
+/// The size of [`burn_label`]'s box for `text` on a frame `height` px high, px (width,
+/// height), before clipping: so a caller can see whether the label fits its frames.
+pub fn label_size(height: u32, text: &str) -> (u32, u32) {
+    let scale = label_scale(height);
+    let pad = 3 * scale;
+    (text_width(text, scale) + 2 * pad, 8 * scale + 2 * pad)
+}
+
 /// Draws `text` (printable ASCII and '°'; other characters leave blanks) white on a black
 /// box in the bottom-left corner of a display-referred `image`; the box is
 /// `text_width + 2 pad` × `8 scale + 2 pad` px with `pad = 3 scale`, clipped at the border.
@@ -21,13 +29,13 @@ pub fn burn_label(image: &mut RgbImage, text: &str) {
     }
     let scale = label_scale(image.height());
     let pad = 3 * scale;
-    let box_height = 8 * scale + 2 * pad;
+    let (box_width, box_height) = label_size(image.height(), text);
     let top = i64::from(image.height()) - i64::from(box_height);
     fill_rect(
         image,
         0.0,
         top as f64,
-        f64::from(text_width(text, scale)) + f64::from(2 * pad),
+        f64::from(box_width),
         f64::from(box_height),
         [0.0; 3],
     );
@@ -56,6 +64,7 @@ mod tests {
         burn_label(&mut image, "06:44");
         // Scale 2 on 360 px: box 5 · 16 + 12 = 92 px wide, 16 + 12 = 28 px high.
         assert_eq!(label_scale(360), 2);
+        assert_eq!(label_size(360, "06:44"), (92, 28));
         let white = image.pixels().filter(|p| *p == [1.0; 3]).count();
         let black = image.pixels().filter(|p| *p == [0.0; 3]).count();
         assert!(white > 100, "{white} white pixels");

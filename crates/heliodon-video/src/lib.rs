@@ -43,7 +43,7 @@ mod annexb;
 mod label;
 mod mp4_writer;
 
-pub use label::burn_label;
+pub use label::{burn_label, label_size};
 pub use mp4_writer::{Mp4Writer, MAX_FPS, MAX_HEIGHT, MAX_WIDTH, MIN_SIZE, TIMESCALE};
 
 /// Something in writing a video failed; each variant names the problem and its numbers.

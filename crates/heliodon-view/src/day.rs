@@ -7,9 +7,10 @@
 //! thread, while the page's render worker keeps the global pool (one thread per core), so
 //! on 2 cores the interactive view keeps about two thirds of the machine while a day
 //! renders. It renders one frame per [`Sequence::run`] and checks for a cancel between
-//! frames, so a cancel or the page leaving stops it within one small frame.
+//! frames, so a cancel or the page leaving stops it within one small frame. A cancelled (or
+//! failed) day removes the frames it wrote, and its folder.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -156,12 +157,41 @@ pub fn day_table(
     Ok(table)
 }
 
-/// The first `<stem>-day-<n>` that does not exist in the scene's folder.
+/// Makes the first `<stem>-day-<n>` folder that does not exist in the scene's folder
+/// (`create_dir`, so it is this server's own even with another writer about) and returns
+/// its name.
 fn fresh_folder(source: &Source) -> Result<String> {
-    (1..=MAX_DAYS)
-        .map(|n| format!("{}-day-{n}", source.stem))
-        .find(|name| !source.folder.join(name).exists())
-        .ok_or_else(|| bad(format!("{MAX_DAYS} day renders already: clear some out")))
+    for n in 1..=MAX_DAYS {
+        let name = format!("{}-day-{n}", source.stem);
+        match std::fs::create_dir(source.folder.join(&name)) {
+            Ok(()) => return Ok(name),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => {
+                return Err(Error::Failed(format!(
+                    "making the day's folder {name}: {e}"
+                )))
+            }
+        }
+    }
+    Err(bad(format!(
+        "{MAX_DAYS} day renders already: clear some out"
+    )))
+}
+
+/// Removes what a cancelled or failed day wrote into its fresh `folder`: the regular files
+/// named as the sequence names its outputs (`day_0003.png`, `day_0003_alpha.png`,
+/// `day_0003.json`, `day.mp4` …, all starting with `day`), then the folder if nothing else
+/// is left in it. Whether the folder is gone.
+fn remove_day(folder: &Path) -> bool {
+    if let Ok(entries) = std::fs::read_dir(folder) {
+        for entry in entries.flatten() {
+            let ours = entry.file_name().to_string_lossy().starts_with("day");
+            if ours && entry.file_type().is_ok_and(|t| t.is_file()) {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
+    std::fs::remove_dir(folder).is_ok()
 }
 
 /// Starts the day render of `params`; messages go to `texts`: `day_started`,
@@ -174,9 +204,19 @@ pub fn start(
     texts: mpsc::Sender<String>,
     videos: Arc<Videos>,
 ) -> Result<DayJob> {
+    request.check()?;
     let folder_name = fresh_folder(&source)?;
-    let table = day_table(&source, &params, &request, &folder_name)?;
-    let text = toml::to_string(&table).map_err(|e| Error::Failed(format!("scene TOML: {e}")))?;
+    let folder = source.folder.join(&folder_name);
+    let text = day_table(&source, &params, &request, &folder_name).and_then(|table| {
+        toml::to_string(&table).map_err(|e| Error::Failed(format!("scene TOML: {e}")))
+    });
+    let text = match text {
+        Ok(t) => t,
+        Err(e) => {
+            remove_day(&folder);
+            return Err(e);
+        }
+    };
     let cancel = Arc::new(AtomicBool::new(false));
     let stop = cancel.clone();
     let thread = std::thread::Builder::new()
@@ -204,8 +244,14 @@ pub fn start(
                         None => say(json!({"type": "error", "message": "too many videos served: restart heliodon view"})),
                     }
                 }
-                Ok(None) => say(json!({"type": "day_cancelled", "folder": folder_name})),
-                Err(e) => say(json!({"type": "error", "message": format!("render day: {e}")})),
+                Ok(None) => {
+                    let removed = remove_day(&folder);
+                    say(json!({"type": "day_cancelled", "folder": folder_name, "removed": removed}));
+                }
+                Err(e) => {
+                    remove_day(&folder);
+                    say(json!({"type": "error", "message": format!("render day: {e}")}));
+                }
             }
         })
         .map_err(|e| Error::Failed(format!("starting the day render: {e}")))?;

@@ -32,16 +32,20 @@ pub fn encode_frame(image: &RgbImage, generation: u32, spp: u32, preview: bool) 
 }
 
 /// One pixel in RGBE: `(m, e) = frexp(max)`, each channel `⌊c · 256 · m / max⌋`, exponent
-/// byte `e + 128` (Ward 1991); negative and non-finite channels are 0.
+/// byte `e + 128` (Ward 1991); negative and non-finite channels are 0. `frexp` and the
+/// scale `2^(8 − e)` come from the `f32`'s bits (no `log2`, `exp2`: this runs for every
+/// pixel of every frame).
 pub fn rgbe(rgb: [f32; 3]) -> [u8; 4] {
     let c = rgb.map(|v| if v.is_finite() && v > 0.0 { v } else { 0.0 });
     let max = c[0].max(c[1]).max(c[2]);
     if max < 1e-32 {
         return [0; 4];
     }
-    let exponent = max.log2().floor() as i32 + 1;
-    let scale = 256.0 / (exponent as f32).exp2();
-    let byte = |v: f32| (v * scale).floor().clamp(0.0, 255.0) as u8;
+    // max ≥ 1e-32 is a normal f32: max = m · 2^e with m in [0.5, 1) for e = biased − 126.
+    let exponent = ((max.to_bits() >> 23) & 0xff) as i32 - 126;
+    // 2^(8 − e), a normal f32 for e in [−105, 129] (1e-32 to f32::MAX).
+    let scale = f32::from_bits(((8 - exponent + 127) as u32) << 23);
+    let byte = |v: f32| (v * scale).clamp(0.0, 255.0) as u8;
     [
         byte(c[0]),
         byte(c[1]),
@@ -74,6 +78,12 @@ mod tests {
             }
         }
         assert_eq!(rgbe([0.0, -1.0, f32::NAN]), [0; 4]);
+        // frexp exactly: just below a power of two the mantissa is 255, not the next
+        // exponent's 127 (what a rounded log2 gives), and powers of two are 128.
+        let below = f32::from_bits(1_048_576f32.to_bits() - 1);
+        assert_eq!(rgbe([below, 0.0, 0.0]), [255, 0, 0, 128 + 20]);
+        assert_eq!(rgbe([0.25, 0.0, 0.0]), [128, 0, 0, 128 - 1]);
+        assert_eq!(rgbe([f32::MAX, 0.0, 1.0]), [255, 0, 0, 255]);
         assert_eq!(rgbe_decode([0; 4]), [0.0; 3]);
     }
 

@@ -1,8 +1,10 @@
 //! The heads-up display's numbers: the local time, where the sun is, and the illuminance
 //! the sky model gives on a horizontal plane.
 
+use heliodon_sky::atmosphere::{AtmosphereOverrides, AtmosphereSky};
+use heliodon_sky::haze::aerosol_type;
 use heliodon_sky::model::direction_from_angles;
-use heliodon_sky::{SkyModelKind, SkyParams};
+use heliodon_sky::{SkyModel, SkyModelKind, SkyParams};
 use serde_json::{json, Value};
 
 use crate::params::ViewParams;
@@ -14,6 +16,12 @@ const HUD_GROUND_ALBEDO: f64 = 0.2;
 /// `{"type": "hud", …}`: local time, the sun's true elevation and compass azimuth
 /// (degrees), and the sky model's direct normal, direct horizontal and diffuse horizontal
 /// illuminance (lux; `null` with the sun below the horizon or where the model has none).
+///
+/// The atmosphere's sky is its coarse sky-view table ([`AtmosphereSky::preview_with_overrides`],
+/// about 18 times cheaper than the full one the renderer builds, within about 2 % of it in
+/// luminance down to −9°, heliodon-atmosphere's `TableResolution::coarse`), on the view's
+/// aerosol: the transmittance and multiple-scattering tables are those the light build
+/// has just made, so the HUD costs the render passes next to nothing.
 pub fn hud(params: &ViewParams) -> Value {
     let (Ok(place), Ok(date), Ok(clock)) = (params.place(), params.date(), params.clock()) else {
         return json!({"type": "hud"});
@@ -27,13 +35,17 @@ pub fn hud(params: &ViewParams) -> Value {
     let illuminance = model
         .filter(|_| sun.apparent_zenith < std::f64::consts::FRAC_PI_2)
         .and_then(|kind| {
-            let sky = kind
-                .build(&SkyParams {
-                    sun_direction: direction_from_angles(sun.apparent_zenith, sun.azimuth),
-                    turbidity: params.turbidity,
-                    ground_albedo: HUD_GROUND_ALBEDO,
-                })
-                .ok()?;
+            let sky_params = SkyParams {
+                sun_direction: direction_from_angles(sun.apparent_zenith, sun.azimuth),
+                turbidity: params.turbidity,
+                ground_albedo: HUD_GROUND_ALBEDO,
+            };
+            let sky: Box<dyn SkyModel> = match kind {
+                SkyModelKind::Atmosphere => Box::new(
+                    AtmosphereSky::preview_with_overrides(&sky_params, &overrides(params)?).ok()?,
+                ),
+                _ => kind.build(&sky_params).ok()?,
+            };
             let normal = sky.sun_illuminance_lux();
             let horizontal = normal * sun.apparent_zenith.cos().max(0.0);
             Some((normal, horizontal, sky.diffuse_horizontal_illuminance_lux()))
@@ -46,6 +58,21 @@ pub fn hud(params: &ViewParams) -> Value {
         "direct_normal_lux": illuminance.map(|i| i.0),
         "direct_horizontal_lux": illuminance.map(|i| if params.sun { i.1 } else { 0.0 }),
         "diffuse_horizontal_lux": illuminance.map(|i| i.2),
+    })
+}
+
+/// The view's aerosol as the atmosphere's overrides (`None`: an unknown type, refused
+/// when the scene loaded).
+fn overrides(params: &ViewParams) -> Option<AtmosphereOverrides> {
+    let aerosol_type = match &params.aerosol {
+        Some(name) => Some(aerosol_type("sky.aerosol", name).ok()?),
+        None => None,
+    };
+    Some(AtmosphereOverrides {
+        aerosol_type,
+        aerosol_optical_depth_550: params.aerosol_optical_depth,
+        angstrom_exponent: params.angstrom_exponent,
+        ..AtmosphereOverrides::default()
     })
 }
 

@@ -213,6 +213,48 @@ fn fresh(source: &Source, ext: &str) -> Result<(u32, PathBuf)> {
         .ok_or_else(|| bad(format!("{MAX_SAVES} saved views already: clear some out")))
 }
 
+/// The scene file's `[tonemap]` as the page's tone-mapping controls, `{"operator", "params",
+/// "exposure_ev"}`, so that the page starts as `heliodon render` of the scene tone maps it
+/// (the inverse of [`operator_params`]): the operator (`reinhard2002` without one), its
+/// parameters (numbers stay numbers, words words; booleans and others as TOML writes them)
+/// and the exposure in EV; Reinhard 2002's operators meter each image themselves, so the
+/// scene's exposure does not change their output and the page's EV, their key's factor,
+/// starts at 0 with the scene's key.
+pub fn page_tonemap(table: &Table) -> serde_json::Value {
+    let tonemap = table.get("tonemap").and_then(Value::as_table);
+    let operator = tonemap
+        .and_then(|t| t.get("operator"))
+        .and_then(Value::as_str)
+        .unwrap_or("reinhard2002");
+    let params: serde_json::Map<String, serde_json::Value> = tonemap
+        .and_then(|t| t.get("params"))
+        .and_then(Value::as_table)
+        .map(|p| {
+            p.iter()
+                .map(|(k, v)| {
+                    let value = match v {
+                        Value::Integer(i) => serde_json::json!(i),
+                        Value::Float(f) => serde_json::json!(f),
+                        Value::String(s) => serde_json::json!(s),
+                        other => serde_json::json!(other.to_string()),
+                    };
+                    (k.clone(), value)
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let exposure = tonemap
+        .and_then(|t| t.get("exposure"))
+        .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+        .unwrap_or(0.0);
+    let self_metering = operator == "reinhard2002" || operator == "reinhard2002-local";
+    serde_json::json!({
+        "operator": operator,
+        "params": params,
+        "exposure_ev": if self_metering { 0.0 } else { exposure },
+    })
+}
+
 /// Writes `text` to a temporary file beside `path`, then renames it over `path`.
 fn write_atomic_text(path: &std::path::Path, text: &str) -> std::io::Result<()> {
     let name = path
@@ -245,6 +287,44 @@ mod tests {
             gamma18,
             params: serde_json::from_value(params).unwrap(),
         }
+    }
+
+    #[test]
+    fn the_page_starts_with_the_scene_s_tone_mapping_and_saves_it_back() {
+        let scene: Table = toml::from_str(
+            "[tonemap]\noperator = \"drago2003\"\nexposure = 1.5\nparams = { bias = 0.7, ld_max = 200 }\n",
+        )
+        .unwrap();
+        let page = page_tonemap(&scene);
+        assert_eq!(
+            page,
+            json!({"operator": "drago2003", "params": {"bias": 0.7, "ld_max": 200}, "exposure_ev": 1.5})
+        );
+        // What the page then saves is the scene's [tonemap] again.
+        let saved = request("drago2003", page["params"].clone(), 1.5, false);
+        let (params, exposure) = operator_params(&saved).unwrap();
+        assert_eq!(exposure, 1.5);
+        let mut params: Vec<_> = params;
+        params.sort();
+        assert_eq!(
+            params,
+            [
+                ("bias".to_string(), "0.7".to_string()),
+                ("ld_max".into(), "200".into())
+            ]
+        );
+        // Reinhard 2002 keeps its key; its EV starts at 0 (it meters itself).
+        let scene: Table = toml::from_str(
+            "[tonemap]\noperator = \"reinhard2002\"\nexposure = 2\nparams = { key = 0.36 }\n",
+        )
+        .unwrap();
+        let page = page_tonemap(&scene);
+        assert_eq!(page["exposure_ev"], 0.0);
+        let (params, _) =
+            operator_params(&request("reinhard2002", page["params"].clone(), 0.0, false)).unwrap();
+        assert_eq!(params, [("key".to_string(), "0.36".to_string())]);
+        // No [tonemap]: heliodon render's default operator.
+        assert_eq!(page_tonemap(&Table::new())["operator"], "reinhard2002");
     }
 
     #[test]

@@ -440,6 +440,7 @@ async fn session(mut ws: WebSocket, state: &Arc<AppState>) {
         "sky_models": SKY_MODELS,
         "aerosols": heliodon_atmosphere::AerosolType::ALL.map(|t| t.name()),
         "operators": crate::TONEMAP_OPERATORS,
+        "tonemap": crate::save::page_tonemap(&state.source.table),
         "scene": format!("{}.toml", state.source.stem),
         "max_spp": state.source.max_spp,
         "limits": {"max_message_bytes": MAX_MESSAGE_BYTES, "messages_per_second": RATE_PER_SECOND},

@@ -20,11 +20,12 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, TryRecvError};
 use std::sync::mpsc::{RecvTimeoutError, Sender};
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::{Arc, Condvar, Mutex, OnceLock, PoisonError};
 use std::time::{Duration, Instant};
 
 use axum::body::Bytes;
 use heliodon::{LightDetail, Lights, ProgressiveFilm, RenderOptions, RenderSettings, Scene};
+use heliodon_image::RgbImage;
 use serde_json::json;
 use tokio::sync::{mpsc, watch};
 
@@ -88,6 +89,9 @@ struct Accumulation {
     film: ProgressiveFilm,
     preview_sent: bool,
     hud_sent: bool,
+    /// The HUD's numbers once computed: they depend on the place, time and sky, not on the
+    /// camera, so an orbit sends them again without the sky model's integral.
+    hud: Arc<OnceLock<serde_json::Value>>,
     started: Instant,
     /// How long loading the view's scene took (meshes, BVH, sky), ms.
     build_ms: f64,
@@ -110,21 +114,24 @@ enum LightState {
     Full,
 }
 
-/// A build of a scene's full lights, run on the light thread.
-type LightJob = Box<dyn FnOnce() -> heliodon::Result<Lights> + Send>;
+/// A build of a scene's full lights (or, in tests, of anything), run on the light thread.
+type LightJob<T> = Box<dyn FnOnce() -> T + Send>;
 
 /// The worker's light thread: builds the newest view's full lights while the render thread
-/// shows its first look (an atmosphere's sky-view table takes a few hundred ms). Jobs
-/// queued behind a running one are dropped for the newest; results carry their ticket.
-struct LightBuilder {
-    jobs: Sender<(u64, LightJob)>,
-    results: Receiver<(u64, heliodon::Result<Lights>)>,
+/// shows its first look (an atmosphere's sky-view table takes a few hundred ms). One build
+/// runs at a time; the jobs queued behind it are superseded by the newest, which runs
+/// next, and results carry their ticket, so a stale result is recognised and dropped.
+/// During a time-of-day drag at most one build runs, and the last view's is the one that
+/// runs last. (A build already running finishes: the library's light build has no stop.)
+struct LightBuilder<T = heliodon::Result<Lights>> {
+    jobs: Sender<(u64, LightJob<T>)>,
+    results: Receiver<(u64, T)>,
     next_ticket: u64,
 }
 
-impl LightBuilder {
-    fn new() -> std::io::Result<LightBuilder> {
-        let (jobs, job_rx) = std::sync::mpsc::channel::<(u64, LightJob)>();
+impl<T: Send + 'static> LightBuilder<T> {
+    fn new() -> std::io::Result<LightBuilder<T>> {
+        let (jobs, job_rx) = std::sync::mpsc::channel::<(u64, LightJob<T>)>();
         let (result_tx, results) = std::sync::mpsc::channel();
         std::thread::Builder::new()
             .name("heliodon-view-lights".into())
@@ -157,13 +164,89 @@ impl LightBuilder {
         })
     }
 
+    /// Queues `job`, superseding any job not started yet; the ticket its result will carry.
+    fn submit_job(&mut self, job: LightJob<T>) -> u64 {
+        self.next_ticket += 1;
+        // A closed thread shows as a missing result (the wait below reports it).
+        let _ = self.jobs.send((self.next_ticket, job));
+        self.next_ticket
+    }
+}
+
+impl LightBuilder {
     /// Queues `scene`'s full lights; the ticket its result will carry.
     fn submit(&mut self, scene: &Scene) -> u64 {
-        self.next_ticket += 1;
-        let build = scene.lights_builder(LightDetail::Full);
-        // A closed thread shows as a missing result (the wait below reports it).
-        let _ = self.jobs.send((self.next_ticket, Box::new(build)));
-        self.next_ticket
+        self.submit_job(Box::new(scene.lights_builder(LightDetail::Full)))
+    }
+}
+
+/// An image to encode and send: the image, its generation, spp and whether it is the quick
+/// first look.
+struct Unsent {
+    image: RgbImage,
+    generation: u32,
+    spp: u32,
+    preview: bool,
+}
+
+/// The worker's frame encoder: encodes the newest image in RGBE and hands it to the page's
+/// socket on a thread of its own, so that the render thread starts the next pass at once
+/// instead of leaving the cores idle while it encodes (a few ms a frame at 480 × 270).
+/// It holds one image: a newer one replaces an image not yet encoded (the page shows only
+/// the newest frame anyway); every frame goes through it, so frames leave in order.
+struct Encoder {
+    slot: Arc<(Mutex<EncoderSlot>, Condvar)>,
+}
+
+/// What the render thread and the encoder share.
+#[derive(Default)]
+struct EncoderSlot {
+    next: Option<Unsent>,
+    closed: bool,
+}
+
+impl Encoder {
+    fn new(frames: Arc<watch::Sender<Option<Bytes>>>) -> std::io::Result<Encoder> {
+        let slot = Arc::new((Mutex::new(EncoderSlot::default()), Condvar::new()));
+        let shared = slot.clone();
+        std::thread::Builder::new()
+            .name("heliodon-view-encode".into())
+            .spawn(move || {
+                let (lock, ready) = &*shared;
+                loop {
+                    let unsent = {
+                        let mut s = lock.lock().unwrap_or_else(PoisonError::into_inner);
+                        loop {
+                            if s.closed {
+                                return;
+                            }
+                            if let Some(u) = s.next.take() {
+                                break u;
+                            }
+                            s = ready.wait(s).unwrap_or_else(PoisonError::into_inner);
+                        }
+                    };
+                    let frame =
+                        encode_frame(&unsent.image, unsent.generation, unsent.spp, unsent.preview);
+                    frames.send_replace(Some(Bytes::from(frame)));
+                }
+            })?;
+        Ok(Encoder { slot })
+    }
+
+    /// Queues `unsent`, replacing an image not encoded yet.
+    fn send(&self, unsent: Unsent) {
+        let (lock, ready) = &*self.slot;
+        lock.lock().unwrap_or_else(PoisonError::into_inner).next = Some(unsent);
+        ready.notify_one();
+    }
+}
+
+impl Drop for Encoder {
+    fn drop(&mut self) {
+        let (lock, ready) = &*self.slot;
+        lock.lock().unwrap_or_else(PoisonError::into_inner).closed = true;
+        ready.notify_one();
     }
 }
 
@@ -239,9 +322,10 @@ pub fn run(
 ) {
     let _alive = Alive::new(alive);
     let inbox = Inbox::new(commands);
-    let Ok(mut lights) = LightBuilder::new() else {
+    let frames = Arc::new(frames);
+    let (Ok(mut lights), Ok(encoder)) = (LightBuilder::new(), Encoder::new(frames.clone())) else {
         let _ = texts.try_send(
-            json!({"type": "error", "message": "no thread for the lights could be started"})
+            json!({"type": "error", "message": "no thread for the lights or frames could be started"})
                 .to_string(),
         );
         return;
@@ -344,9 +428,7 @@ pub fn run(
         }
         let stop = || frames.is_closed() || inbox.view_waiting();
         match step(acc, &stop) {
-            Ok(Some(frame)) => {
-                frames.send_replace(Some(Bytes::from(frame)));
-            }
+            Ok(Some(frame)) => encoder.send(frame),
             // Abandoned for a new view: the loop takes it next.
             Ok(None) => continue,
             Err(e) => {
@@ -366,16 +448,24 @@ pub fn run(
                 "full_lights": acc.lights_ms,
                 "to_first_full_pass": acc.started.elapsed().as_secs_f64() * 1e3,
             });
-            // The sky model's illuminance integral takes a while: off the render thread.
-            let (params, generation, texts) = (acc.params.clone(), acc.generation, texts.clone());
-            let _ = std::thread::Builder::new()
-                .name("heliodon-view-hud".into())
-                .spawn(move || {
-                    let mut value = hud(&params);
-                    value["generation"] = json!(generation);
-                    value["timing_ms"] = timing;
-                    let _ = texts.try_send(value.to_string());
-                });
+            let generation = acc.generation;
+            let with_view = move |mut value: serde_json::Value| {
+                value["generation"] = json!(generation);
+                value["timing_ms"] = timing;
+                value.to_string()
+            };
+            if let Some(known) = acc.hud.get() {
+                let _ = texts.try_send(with_view(known.clone()));
+            } else {
+                // The sky model's illuminance integral takes a while: off the render thread.
+                let (params, texts, cache) = (acc.params.clone(), texts.clone(), acc.hud.clone());
+                let _ = std::thread::Builder::new()
+                    .name("heliodon-view-hud".into())
+                    .spawn(move || {
+                        let value = cache.get_or_init(|| hud(&params)).clone();
+                        let _ = texts.try_send(with_view(value));
+                    });
+            }
         }
     }
 }
@@ -400,6 +490,7 @@ fn start(source: &Source, generation: u32, params: ViewParams) -> Result<Accumul
         settings,
         preview_sent: false,
         hud_sent: false,
+        hud: Arc::new(OnceLock::new()),
         started,
         build_ms: started.elapsed().as_secs_f64() * 1e3,
         preview_ms: 0.0,
@@ -451,9 +542,9 @@ fn orbit(
 /// sixteenth of a full pass's cost.
 const PREVIEW_DIVISOR: u32 = 4;
 
-/// Renders one pass and returns the frame message to send, or `None` where `stop` abandoned
-/// the pass (the accumulation starts again).
-fn step(acc: &mut Accumulation, stop: &(dyn Fn() -> bool + Sync)) -> Result<Option<Vec<u8>>> {
+/// Renders one pass and returns the image to send, or `None` where `stop` abandoned the
+/// pass (the accumulation starts again).
+fn step(acc: &mut Accumulation, stop: &(dyn Fn() -> bool + Sync)) -> Result<Option<Unsent>> {
     if !acc.preview_sent {
         acc.preview_sent = true;
         let mut quick = acc.settings;
@@ -462,18 +553,23 @@ fn step(acc: &mut Accumulation, stop: &(dyn Fn() -> bool + Sync)) -> Result<Opti
         let t = Instant::now();
         let image = acc.scene.render_pass(&quick)?;
         acc.preview_ms = t.elapsed().as_secs_f64() * 1e3;
-        return Ok(Some(encode_frame(&image, acc.generation, 0, true)));
+        return Ok(Some(Unsent {
+            image,
+            generation: acc.generation,
+            spp: 0,
+            preview: true,
+        }));
     }
     // Sample index spp of every pixel, the scene's seed: the batch render's next sample.
     if !acc.scene.render_progressive_pass(&mut acc.film, stop)? {
         return Ok(None);
     }
-    Ok(Some(encode_frame(
-        &acc.film.image(),
-        acc.generation,
-        acc.spp(),
-        false,
-    )))
+    Ok(Some(Unsent {
+        image: acc.film.image(),
+        generation: acc.generation,
+        spp: acc.spp(),
+        preview: false,
+    }))
 }
 
 /// Answers a save request (written atomically under the scene's folder).
@@ -504,4 +600,41 @@ fn relative(folder: &Path, path: &Path) -> String {
         .unwrap_or(path)
         .display()
         .to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::mpsc::channel;
+
+    #[test]
+    fn a_drag_runs_the_build_in_progress_and_then_only_the_newest() {
+        let mut builder = LightBuilder::<u64>::new().unwrap();
+        let (started_tx, started) = channel();
+        let (release, gate) = channel::<()>();
+        let ran = Arc::new(Mutex::new(Vec::new()));
+        let log = ran.clone();
+        let first = builder.submit_job(Box::new(move || {
+            log.lock().unwrap().push(1);
+            started_tx.send(()).unwrap();
+            gate.recv().unwrap();
+            1
+        }));
+        // The first build is running; three more views come while it does.
+        started.recv().unwrap();
+        let mut last = 0;
+        for n in 2..=4 {
+            let log = ran.clone();
+            last = builder.submit_job(Box::new(move || {
+                log.lock().unwrap().push(n);
+                n
+            }));
+        }
+        release.send(()).unwrap();
+        let results: Vec<(u64, u64)> = (0..2).map(|_| builder.results.recv().unwrap()).collect();
+        // The running build finishes with its own ticket (the worker drops it as stale);
+        // of the queued ones only the newest ran.
+        assert_eq!(results, vec![(first, 1), (last, 4)]);
+        assert_eq!(*ran.lock().unwrap(), vec![1, 4]);
+    }
 }

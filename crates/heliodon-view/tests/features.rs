@@ -38,6 +38,11 @@ async fn bad_values_of_the_new_controls_get_an_error_and_the_socket_stays() {
     let hello = next_text(&mut ws).await.unwrap();
     assert_eq!(hello["operators"].as_array().unwrap().len(), 12);
     assert_eq!(hello["aerosols"][0], "continental");
+    // The page starts with the scene's own tone mapping.
+    assert_eq!(
+        hello["tonemap"],
+        serde_json::json!({"operator": "pbr-neutral", "params": {"desaturation": 0.2}, "exposure_ev": 0.5})
+    );
     assert!(hello["sun_path"]["points"].as_array().unwrap().len() > 100);
     let params = hello["params"].clone();
     for (key, value, words) in [
@@ -213,10 +218,16 @@ async fn a_day_renders_in_the_background_and_its_video_is_served_by_id() {
         let (status, _) = http(run.addr, &format!("/video/{other}"), &[("Cookie", &cookie)]).await;
         assert_eq!(status, 404, "{other}");
     }
-    // A second day, cancelled: it stops and says so.
-    let day = serde_json::json!({"type": "render_day", "width": 16, "frames": 40, "spp": 1});
+    // A second day, cancelled once it has written a frame: it stops, says so and removes
+    // what it wrote, its folder too; the first day's stays.
+    let day = serde_json::json!({"type": "render_day", "width": 64, "frames": 96, "spp": 1});
     send_text(&mut ws, day.to_string()).await;
     until(&mut ws, "day_started").await;
+    let second = folder.join("scene-day-2");
+    while !second.join("day_0000.json").exists() {
+        tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+    }
+    assert!(second.join("day_0000.png").is_file());
     send_text(
         &mut ws,
         serde_json::json!({"type": "cancel_day"}).to_string(),
@@ -224,5 +235,7 @@ async fn a_day_renders_in_the_background_and_its_video_is_served_by_id() {
     .await;
     let (cancelled, _) = until(&mut ws, "day_cancelled").await;
     assert_eq!(cancelled["folder"], "scene-day-2");
-    assert!(!folder.join("scene-day-2").join("day.mp4").exists());
+    assert_eq!(cancelled["removed"], true);
+    assert!(!second.exists(), "the cancelled day's frames are removed");
+    assert!(file.is_file(), "the finished day is kept");
 }

@@ -99,6 +99,24 @@ function operatorControls() {
   }
 }
 
+/**
+ * The scene's own `[tonemap]` (the server's `hello`: operator, parameters, exposure in EV)
+ * as the page's starting tone mapping; an operator the page lacks, or a value outside its
+ * parameter's domain, keeps the default.
+ */
+function startToneMapping(scene) {
+  const known = scene && scene.operator in OPERATORS;
+  $("operator").value = known ? scene.operator : "reinhard2002";
+  if (!known) return;
+  for (const p of OPERATORS[scene.operator].params) {
+    if (!(p.name in scene.params)) continue;
+    const raw = scene.params[p.name];
+    const v = p.kind === "select" ? String(raw) : Number(raw);
+    if (paramOk(p, v)) state.toneParams[scene.operator][p.name] = v;
+  }
+  if (Number.isFinite(scene.exposure_ev)) $("exposure").value = String(scene.exposure_ev);
+}
+
 /** Tone maps the latest radiance into the canvas (no render involved). */
 function draw() {
   if (!state.radiance) return;
@@ -350,7 +368,7 @@ socket.addEventListener("message", (event) => {
       for (const name of message.sky_models) $("sky").append(new Option(name, name));
       for (const name of message.aerosols) $("aerosol").append(new Option(name, name));
       for (const name of message.operators.filter((o) => o in OPERATORS)) $("operator").append(new Option(name, name));
-      $("operator").value = "reinhard2002";
+      startToneMapping(message.tonemap);
       operatorControls();
       for (const [name, lat, lon, offset] of PLACES) $("place").append(new Option(name, JSON.stringify([lat, lon, offset])));
       $("place").prepend(new Option("(the scene's place)", ""));

@@ -623,16 +623,19 @@ impl<'a> Sequence<'a> {
 
 /// Writes `frames` (display-referred, all one size) as an MP4 at [`VIDEO_FPS`], each with
 /// its label burnt in. Frames below the encoder's [`MIN_SIZE`] are enlarged by whole pixel
-/// repeats (so the label stays legible and nothing is invented); frames above
-/// [`MAX_WIDTH`] × [`MAX_HEIGHT`] are downsampled to fit.
+/// repeats (nothing is invented); frames above [`MAX_WIDTH`] × [`MAX_HEIGHT`] are
+/// downsampled to fit. The label never fills the frame ([`video_labels`]).
 fn write_video(
     path: &Path,
     frames: &[RgbImage],
     labels: &[String],
 ) -> std::result::Result<(), heliodon_video::VideoError> {
+    let (factor, labels) = match frames.first() {
+        Some(f) => video_labels(f.width(), f.height(), labels),
+        None => (1, Vec::new()),
+    };
     let fit = |frame: &RgbImage| {
         let (w, h) = (frame.width(), frame.height());
-        let factor = MIN_SIZE.div_ceil(w.min(h).max(1)).max(1);
         if factor > 1 {
             return enlarge(frame, factor);
         }
@@ -643,7 +646,7 @@ fn write_video(
         frame.clone()
     };
     let mut writer = None;
-    for (frame, label) in frames.iter().zip(labels) {
+    for (frame, label) in frames.iter().zip(&labels) {
         let fitted = fit(frame);
         let video = match &mut writer {
             Some(w) => w,
@@ -660,6 +663,40 @@ fn write_video(
         Some(w) => w.finish().map(|_| ()),
         None => Err(heliodon_video::VideoError::NoFrames),
     }
+}
+
+/// How [`write_video`] labels `w` × `h` frames: the whole-pixel enlargement factor and the
+/// labels to burn in. A label whose box fits the frame's width and a quarter of its height
+/// is burnt in whole; otherwise only its clock time (`06:44` of `2026-03-20 06:44 +01:00`),
+/// and frames too small for that at half the width and a quarter of the height are enlarged
+/// (beyond the encoder's [`MIN_SIZE`]) until it fits, or, past the encoder's largest size,
+/// go without a label. So a tiny day's video shows the day, not its caption.
+fn video_labels(w: u32, h: u32, labels: &[String]) -> (u32, Vec<String>) {
+    let fits = |factor: u32, text: &str, share_of_width: u32| {
+        let (bw, bh) = heliodon_video::label_size(h * factor, text);
+        bw.saturating_mul(share_of_width) <= w * factor && 4 * bh <= h * factor
+    };
+    let mut factor = MIN_SIZE.div_ceil(w.min(h).max(1)).max(1);
+    let longest = labels
+        .iter()
+        .max_by_key(|l| l.chars().count())
+        .map_or("", String::as_str);
+    if fits(factor, longest, 1) {
+        return (factor, labels.to_vec());
+    }
+    let clock = |l: &str| l.split_whitespace().nth(1).unwrap_or(l).to_string();
+    let clocks: Vec<String> = labels.iter().map(|l| clock(l)).collect();
+    let widest = clocks
+        .iter()
+        .max_by_key(|l| l.chars().count())
+        .map_or("", String::as_str);
+    while !fits(factor, widest, 2) {
+        if w * (factor + 1) > MAX_WIDTH || h * (factor + 1) > MAX_HEIGHT {
+            return (factor, vec![String::new(); labels.len()]);
+        }
+        factor += 1;
+    }
+    (factor, clocks)
 }
 
 /// `image` with every pixel repeated `factor` × `factor` times.
@@ -690,4 +727,26 @@ fn stem(output: &Path) -> String {
 /// Lowercase hexadecimal.
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tiny_day_s_label_does_not_fill_its_frames() {
+        let labels = vec![
+            "2026-03-20 06:44 +01:00".to_string(),
+            "2026-03-20 12:10 +01:00".to_string(),
+        ];
+        // 480 × 270: the whole label (font scale 1: a 23 · 8 + 6 = 190 by 14 px box).
+        assert_eq!(video_labels(480, 270, &labels), (1, labels.clone()));
+        // 160 × 90: the clock only, 46 of 160 px wide, 14 of 90 high.
+        let (factor, short) = video_labels(160, 90, &labels);
+        assert_eq!((factor, short[0].as_str()), (1, "06:44"));
+        // 32 × 18: enlarged 4 times, to 128 × 72, where the clock's box is 46 × 14 px
+        // (3 times: 96 × 54, it would be over a quarter of the height).
+        let (factor, short) = video_labels(32, 18, &labels);
+        assert_eq!((factor, short[1].as_str()), (4, "12:10"));
+    }
 }

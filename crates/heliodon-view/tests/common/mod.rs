@@ -23,6 +23,10 @@ width = 16
 height = 12
 spp = 4
 output = "out.exr"
+[tonemap]
+operator = "pbr-neutral"
+exposure = 0.5
+params = { desaturation = 0.2 }
 [[shape]]
 type = "plane"
 size = [10, 10]

@@ -1,7 +1,9 @@
 //! Latency of `heliodon view` through its WebSocket API: the time from a change of the
 //! view (a new time of day, a new turbidity, an orbit step) to the first image (the quick
 //! first look) and to the first full-size image, and refinements (full-size frames) per
-//! second while a view converges, each change kind measured separately.
+//! second while a view converges, each change kind measured separately; and, as the peer of
+//! the refinements, the renderer's own one-sample passes per second on the same scene with
+//! no viewer around them (the ratio says what the viewer costs).
 //! The server runs in this process exactly as `heliodon view` runs it; the client is a
 //! plain WebSocket client on loopback.
 //!
@@ -43,6 +45,32 @@ fn load_average() -> Option<[f64; 3]> {
 fn words(b: &[u8]) -> Vec<u32> {
     (1..8)
         .map(|i| u32::from_le_bytes(b[4 * i..4 * i + 4].try_into().unwrap()))
+        .collect()
+}
+
+/// The peer of the viewer's refinements: the renderer alone, one-sample passes of the same
+/// scene through the facade (`Scene::render_progressive_pass`, what the worker calls), with
+/// no server, socket, frame encoding or HUD around them. Passes per second over `seconds`
+/// after one warm-up pass, for each of `runs` runs.
+fn renderer_passes_per_second(scene: &str, runs: usize, seconds: f64) -> Vec<f64> {
+    let scene = heliodon::Scene::load(scene).expect("the scene loads");
+    let mut settings = scene
+        .settings(&heliodon::RenderOptions::default())
+        .expect("settings");
+    settings.spp = 1;
+    let mut film = heliodon::ProgressiveFilm::new(&settings);
+    (0..runs)
+        .map(|_| {
+            film.clear();
+            scene.render_progressive_pass(&mut film, &|| false).unwrap();
+            let start = Instant::now();
+            let mut passes = 0u32;
+            while start.elapsed().as_secs_f64() < seconds {
+                scene.render_progressive_pass(&mut film, &|| false).unwrap();
+                passes += 1;
+            }
+            f64::from(passes) / start.elapsed().as_secs_f64()
+        })
         .collect()
 }
 
@@ -90,6 +118,7 @@ async fn main() {
     let server = Server::bind(&options).expect("the scene loads");
     let addr = server.local_addr();
     let token = server.token().to_string();
+    let workers = server.workers();
     tokio::spawn(server.serve(std::future::pending()));
     let mut request = format!("ws://{addr}/ws?token={token}")
         .into_client_request()
@@ -186,6 +215,21 @@ async fn main() {
             }),
         );
     }
+    // The same passes without the viewer, in the same process, once the page has left and
+    // its worker has stopped refining.
+    let _ = ws.close(None).await;
+    drop(ws);
+    while workers.load(std::sync::atomic::Ordering::SeqCst) > 0 {
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    let renderer = renderer_passes_per_second(&scene, runs, seconds);
+    let renderer_median = median(renderer.clone());
+    for change in changes.values_mut() {
+        let rate = change["refinements_per_second_median"]
+            .as_f64()
+            .unwrap_or(f64::NAN);
+        change["ratio_to_renderer"] = serde_json::json!(rate / renderer_median);
+    }
     let report = serde_json::json!({
         "scene": scene,
         "width": sizes.0,
@@ -193,6 +237,8 @@ async fn main() {
         "runs": runs,
         "seconds_per_run": seconds,
         "changes": changes,
+        "renderer_passes_per_second_median": renderer_median,
+        "renderer_passes_per_second": renderer,
         "threads": std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
         "load_average_before": load_before,
         "load_average_after": load_average(),

@@ -13,9 +13,12 @@
 //!
 //! Where the film measured each pixel's noise (its `luminance_error` layer, from two samples
 //! on), the colour weight is SVGF's (Schied et al. 2017, Eq. 4 and §4.3): the luminance
-//! difference in units of the noise, `exp(−|l_p − l_q| / (σ_l √Var(l_p) + ε))`, with the
-//! variance smoothed by a 3 × 3 Gaussian first and carried through every pass as the
-//! filtered estimate's own (`Var′ = Σ k² Var / (Σ k)²`). So the filter stops at edges of the
+//! difference in units of its noise, `exp(−|l_p − l_q| / (σ_l √(Var l_p + Var l_q) + ε))`
+//! (SVGF scales by the centre's √Var l_p alone; the variance of the difference makes the
+//! weight symmetric, which kept the mean of a flat 4-spp frame within 0.16 % where the
+//! centre's alone moved it 0.56 %), with the variance smoothed by a 3 × 3 Gaussian first
+//! and carried through every pass as the filtered estimate's own
+//! (`Var′ = Σ k² Var / (Σ k)²`). So the filter stops at edges of the
 //! light (a shadow's edge, the terminator on a curved surface) that stand above the noise,
 //! where a weight on the relative difference alone blurs them. Frames without the layer
 //! (one sample a pixel) fall back to that relative weight, its σ halved every pass.
@@ -34,7 +37,9 @@ pub struct DenoiseOptions {
     /// Passes (the filter's footprint is `4 · (2^passes − 1) + 1` pixels wide).
     pub iterations: u32,
     /// Colour weight σ_l on the luminance difference of the demodulated image in units of
-    /// its standard error (SVGF's σ_l), for frames with a `luminance_error` layer.
+    /// the difference's standard error, for frames with a `luminance_error` layer. 2 (on
+    /// the README's day at sunrise, 2048-spp reference: σ_l = 1.4 left 0.75 % noise and
+    /// 0.93 % error, 2 0.65 % and 0.91 %, 5.7 0.54 % and 1.21 %).
     pub sigma_luminance: f32,
     /// Colour weight σ on the relative luminance difference of the demodulated image,
     /// halved every pass, for frames without a measured error (one sample a pixel).
@@ -52,7 +57,7 @@ impl Default for DenoiseOptions {
     fn default() -> Self {
         Self {
             iterations: 5,
-            sigma_luminance: 3.0,
+            sigma_luminance: 2.0,
             sigma_colour: 1.0,
             sigma_normal: 0.3,
             sigma_depth: 0.03,
@@ -195,9 +200,7 @@ pub fn denoise(frame: &RenderOutput, options: &DenoiseOptions) -> Result<RgbImag
                 let (cp, np, ap, dp) = (light[p], normal[p], albedo[p], frame.depth[p]);
                 let lp = luminance(cp);
                 // SVGF's luminance scale, or `None` for the relative weight.
-                let noise = variance
-                    .as_ref()
-                    .map(|v| options.sigma_luminance.max(1e-6) * v[p].sqrt() + 1e-6);
+                let sigma_l = options.sigma_luminance.max(1e-6);
                 let mut sum = Vec3A::ZERO;
                 let mut weight = 0.0;
                 let mut sum_variance = 0.0;
@@ -216,8 +219,8 @@ pub fn denoise(frame: &RenderOutput, options: &DenoiseOptions) -> Result<RgbImag
                             continue;
                         }
                         let lq = luminance(light[q]);
-                        let colour = match noise {
-                            Some(scale) => (lp - lq).abs() / scale,
+                        let colour = match &variance {
+                            Some(v) => (lp - lq).abs() / (sigma_l * (v[p] + v[q]).sqrt() + 1e-6),
                             None => {
                                 ((lp - lq).abs() / (0.5 * (lp + lq)).max(1e-6) / sigma_c).powi(2)
                             }
@@ -419,7 +422,7 @@ mod tests {
     /// σ/√2 as two samples would estimate it. With the error layer the filter keeps the
     /// columns beside the edge within 1.5 % of their side's light on average (0.8 % when
     /// written) and still removes most of the noise (RMS about each side's light under
-    /// σ/2.5; σ/2.9 when written). The relative weight alone blends the sides: those columns move 5 % and more
+    /// σ/2.5; σ/2.6 when written). The relative weight alone blends the sides: those columns move 5 % and more
     /// (19.5 % when written; checked too, so the test tells the two apart).
     #[test]
     fn an_edge_of_the_light_above_the_noise_stays_sharp() {

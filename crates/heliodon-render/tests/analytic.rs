@@ -696,12 +696,14 @@ fn the_film_writes_albedo_normal_and_depth_layers() {
     assert_eq!(out.depth[0], f32::INFINITY);
 }
 
-/// The denoiser (edge-avoiding à-trous guided by the film's layers) takes noise out and
-/// adds little error: on a sunlit sphere and plane at 4 spp, 48 × 48, the RMS difference
-/// of two seeds (the noise, measured as the issue asks) falls 1.9× (0.043 → 0.022; the
-/// test asks 1.8×), and the error against a 256-spp reference falls by a quarter (0.031 →
-/// 0.023); on a plane under a uniform sky (exactly ρL everywhere) the mean stays and the
-/// error halves at least.
+/// The denoiser (edge-avoiding à-trous guided by the film's layers and its luminance
+/// error) takes noise out and adds little error: on a sunlit sphere and plane at 4 spp,
+/// 48 × 48, the RMS difference of two seeds (the noise, measured as the issue asks) falls
+/// 2.0× (0.043 → 0.022; the test asks 1.8×), and the error against a 256-spp reference
+/// falls by 38 % (0.032 → 0.020; the test asks 15 %); on an 8 × 8 plane under a uniform
+/// sky (exactly ρL everywhere) the mean stays within 0.2 % (0.16 %) and the error halves
+/// at least (0.0104 from 0.0208: 4 samples a pixel give a rough error layer, so this is
+/// the case the variance-guided weight smooths least).
 #[test]
 fn the_denoiser_removes_noise_without_adding_error() {
     use heliodon_render::denoise::{denoise, DenoiseOptions};
@@ -782,6 +784,13 @@ fn the_denoiser_removes_noise_without_adding_error() {
         }
     }
     let mean_of = |img: &RgbImage| img.pixels().map(|p| f64::from(p[1])).sum::<f64>() / 64.0;
+    eprintln!(
+        "MEAN {} {} rms {} {}",
+        mean_of(&d),
+        mean_of(&out.image),
+        rms(&d, &exact),
+        rms(&out.image, &exact)
+    );
     assert!((mean_of(&d) / mean_of(&out.image) - 1.0).abs() < 2e-3);
     assert!(rms(&d, &exact) < 0.5 * rms(&out.image, &exact));
 }

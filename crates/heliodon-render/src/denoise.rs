@@ -422,8 +422,9 @@ mod tests {
     /// σ/√2 as two samples would estimate it. With the error layer the filter keeps the
     /// columns beside the edge within 1.5 % of their side's light on average (0.8 % when
     /// written) and still removes most of the noise (RMS about each side's light under
-    /// σ/2.5; σ/2.6 when written). The relative weight alone blends the sides: those columns move 5 % and more
-    /// (19.5 % when written; checked too, so the test tells the two apart).
+    /// σ/2.5; σ/2.6 when written). The relative weight alone blends the sides: those
+    /// columns move 5 % and more (19.5 % when written; checked too, so the test tells the
+    /// two apart).
     #[test]
     fn an_edge_of_the_light_above_the_noise_stays_sharp() {
         let (w, h) = (32u32, 32u32);

@@ -17,8 +17,12 @@ const BINS: usize = 16;
 /// Largest leaf.
 pub(super) const MAX_LEAF: usize = 8;
 const _: () = assert!(MAX_LEAF >= 2);
-/// SAH cost of one node traversal (ray against a node's boxes) relative to one packet test.
-const TRAVERSAL_COST: f32 = 1.0;
+/// SAH cost of one binary node relative to one packet test. A 4-wide node, which costs
+/// about as much as a packet test, stands for three binary nodes after the collapse, so a
+/// binary node costs about a third of one. Measured on the bunnies of benches/rays.rs
+/// (callgrind, instructions and simulated cache misses per ray): 0.2–0.4 all give leaves of
+/// one packet and 4–5 % less work than 1.0, which kept leaves of two half-filled packets.
+const TRAVERSAL_COST: f32 = 0.3;
 /// Below this, subtrees are built on the current thread.
 const PARALLEL_MIN: usize = 4096;
 /// Beyond this depth nodes are split at the object median, so the tree depth stays below

@@ -36,8 +36,41 @@ const INLINE_STACK: usize = 64;
 /// of [`INLINE_STACK`], so that zeroing it costs each ray half as much.
 const SMALL_STACK: usize = 30;
 
-/// A traversal stack entry: child index, leaf count (0 for a node), entry distance.
-type StackEntry = (u32, u32, f32);
+/// A traversal stack entry in 64 bits: the child index (low 32 bits), and the bits of the
+/// entry distance (high 32 bits) with their [`COUNT_BITS`] lowest mantissa bits replaced by
+/// the leaf count (0 for an inner node). Half the size of a `(u32, u32, f32)`, so the
+/// stack each ray sets up costs half as much to clear. Dropping those bits rounds the
+/// distance (≥ 0) down, so the pop's `t < t_max` test can only keep an entry the exact
+/// distance would have culled, never cull one it needs.
+#[derive(Clone, Copy)]
+struct StackEntry(u64);
+
+/// Mantissa bits of a [`StackEntry`]'s distance that hold the leaf count instead.
+const COUNT_BITS: u32 = 4;
+const COUNT_MASK: u32 = (1 << COUNT_BITS) - 1;
+const _: () = assert!(build::MAX_LEAF as u32 <= COUNT_MASK);
+
+impl StackEntry {
+    const ZERO: Self = Self(0);
+
+    #[inline(always)]
+    fn new(child: u32, count: u32, t: f32) -> Self {
+        let high = (t.to_bits() & !COUNT_MASK) | count;
+        Self((u64::from(high) << 32) | u64::from(child))
+    }
+
+    /// `(child, count)`.
+    #[inline(always)]
+    fn item(self) -> (u32, u32) {
+        (self.0 as u32, (self.0 >> 32) as u32 & COUNT_MASK)
+    }
+
+    /// The entry distance, rounded down.
+    #[inline(always)]
+    fn t(self) -> f32 {
+        f32::from_bits((self.0 >> 32) as u32 & !COUNT_MASK)
+    }
+}
 
 /// A 4-wide node: the boxes of its children as planes `planes[axis][0]` (minima) and
 /// `planes[axis][1]` (maxima), lane `i` for child `i`, m. Child `i` is an inner node at
@@ -214,13 +247,13 @@ impl Bvh {
             return None;
         }
         if self.stack_size <= SMALL_STACK {
-            let mut stack = [(0, 0, 0.0); SMALL_STACK];
+            let mut stack = [StackEntry::ZERO; SMALL_STACK];
             self.traverse_with::<ANY_HIT, F>(ray, leaf, &mut stack)
         } else if self.stack_size <= INLINE_STACK {
-            let mut stack = [(0, 0, 0.0); INLINE_STACK];
+            let mut stack = [StackEntry::ZERO; INLINE_STACK];
             self.traverse_with::<ANY_HIT, F>(ray, leaf, &mut stack)
         } else {
-            let mut stack = vec![(0, 0, 0.0); self.stack_size];
+            let mut stack = vec![StackEntry::ZERO; self.stack_size];
             self.traverse_with::<ANY_HIT, F>(ray, leaf, &mut stack)
         }
     }
@@ -265,8 +298,21 @@ impl Bvh {
                         // Two children entered: push the farther.
                         let b = rest.trailing_zeros() as usize;
                         let (a, b) = if near[a] <= near[b] { (a, b) } else { (b, a) };
-                        stack[sp] = (node.child[b], node.count[b], near[b]);
+                        stack[sp] = StackEntry::new(node.child[b], node.count[b], near[b]);
                         sp += 1;
+                        item = (node.child[a], node.count[a]);
+                        continue;
+                    }
+                    if ANY_HIT {
+                        // Any hit will do: no order to keep, so no sort. Go to the first,
+                        // push the rest.
+                        let mut m = rest;
+                        while m != 0 {
+                            let k = m.trailing_zeros() as usize;
+                            m &= m - 1;
+                            stack[sp] = StackEntry::new(node.child[k], node.count[k], near[k]);
+                            sp += 1;
+                        }
                         item = (node.child[a], node.count[a]);
                         continue;
                     }
@@ -287,7 +333,7 @@ impl Bvh {
                         n += 1;
                     }
                     for &(t, k) in hits[1..n].iter().rev() {
-                        stack[sp] = (node.child[k], node.count[k], t);
+                        stack[sp] = StackEntry::new(node.child[k], node.count[k], t);
                         sp += 1;
                     }
                     let k = hits[0].1;
@@ -301,9 +347,9 @@ impl Bvh {
                     return found;
                 }
                 sp -= 1;
-                let (i, c, t) = stack[sp];
-                if t < t_max {
-                    item = (i, c);
+                let entry = stack[sp];
+                if entry.t() < t_max {
+                    item = entry.item();
                     break;
                 }
             }
@@ -436,6 +482,31 @@ mod tests {
         assert!(Bvh::build(&[], 4)
             .traverse::<false, _>(&ray, &mut leaf)
             .is_none());
+    }
+
+    #[test]
+    fn stack_entries_keep_child_and_count_and_round_distances_down() {
+        let mut rng = Rng(5);
+        for i in 0..10_000u32 {
+            let child = i.wrapping_mul(0x9e37_79b9);
+            let count = i % (build::MAX_LEAF as u32 + 1);
+            // Distances from 0 over many octaves, and the edge cases 0, tiny, huge and ∞.
+            let t = match i {
+                0 => 0.0,
+                1 => f32::MIN_POSITIVE,
+                2 => f32::MAX,
+                3 => f32::INFINITY,
+                _ => rng.f32() * 2f32.powi((i % 60) as i32 - 30),
+            };
+            let e = StackEntry::new(child, count, t);
+            assert_eq!(e.item(), (child, count));
+            // Rounded down by less than 2⁻¹⁹ relative (4 of 23 mantissa bits dropped).
+            assert!(
+                e.t() <= t && e.t() >= t * (1.0 - 2f32.powi(-19)),
+                "{t} {}",
+                e.t()
+            );
+        }
     }
 
     #[test]

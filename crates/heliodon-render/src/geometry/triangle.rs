@@ -135,16 +135,7 @@ impl WatertightRay {
         let zero = Vec4::ZERO;
         let on_edge = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask() & lanes;
         if on_edge != 0 {
-            let [ax, ay, bx, by, cx, cy] = [ax, ay, bx, by, cx, cy].map(|q| q.to_array());
-            let f = f64::from;
-            let mut m = on_edge;
-            while m != 0 {
-                let i = m.trailing_zeros() as usize;
-                m &= m - 1;
-                u[i] = (f(cx[i]) * f(by[i]) - f(cy[i]) * f(bx[i])) as f32;
-                v[i] = (f(ax[i]) * f(cy[i]) - f(ay[i]) * f(cx[i])) as f32;
-                w[i] = (f(bx[i]) * f(ay[i]) - f(by[i]) * f(ax[i])) as f32;
-            }
+            edges_in_double(on_edge, [ax, ay, bx, by, cx, cy], [&mut u, &mut v, &mut w]);
         }
         let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
         let positive = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
@@ -177,6 +168,25 @@ impl WatertightRay {
             }
         }
         best
+    }
+}
+
+/// The edge functions `u, v, w` of the lanes in `on_edge`, recomputed in double precision
+/// from the sheared vertices `[ax, ay, bx, by, cx, cy]`, where the products of two f32 are
+/// exact (paper §3). Rare (a ray through an edge or vertex), so kept out of line: the
+/// packet test stays small enough to inline into the traversal loop.
+#[cold]
+#[inline(never)]
+fn edges_in_double(on_edge: u32, sheared: [Vec4; 6], [u, v, w]: [&mut Vec4; 3]) {
+    let [ax, ay, bx, by, cx, cy] = sheared.map(|q| q.to_array());
+    let f = f64::from;
+    let mut m = on_edge;
+    while m != 0 {
+        let i = m.trailing_zeros() as usize;
+        m &= m - 1;
+        u[i] = (f(cx[i]) * f(by[i]) - f(cy[i]) * f(bx[i])) as f32;
+        v[i] = (f(ax[i]) * f(cy[i]) - f(ay[i]) * f(cx[i])) as f32;
+        w[i] = (f(bx[i]) * f(ay[i]) - f(by[i]) * f(ax[i])) as f32;
     }
 }
 

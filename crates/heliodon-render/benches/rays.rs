@@ -17,6 +17,19 @@
 //! `SceneGeometry::intersect` (which also fills in the hit point, normals and uv); any hit
 //! is `ray_test` against `SceneGeometry::occluded`. Other invocations (e.g. `cargo test
 //! --benches`) return at once without timing.
+//!
+//! On a loaded machine the timings move by ±30 % from run to run. For comparing two builds
+//! of the ray core, `HELIODON_RAYS_CALLGRIND=1` instead traces 65 536 rays of each set once
+//! on one thread (every 16th primary ray, the first random ones), each set in a function of
+//! its own (`callgrind_pass_*`), and exits; under callgrind with a cache model,
+//!
+//! ```text
+//! HELIODON_RAYS_CALLGRIND=1 MITSUBA_PYTHON=none valgrind --tool=callgrind --cache-sim=yes \
+//!   --D1=32768,8,64 --LL=524288,8,64 --toggle-collect='*callgrind_pass*' BENCH_BINARY --bench
+//! callgrind_annotate --inclusive=yes --show=Ir,D1mr,DLmr callgrind.out.*
+//! ```
+//!
+//! gives instructions and simulated L1 and L2 misses per set, which the load does not change.
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -208,6 +221,53 @@ fn heliodon_pass(scene: &SceneGeometry, rays: &[Ray], kind: Kind, parallel: bool
     (hits, t.elapsed().as_secs_f64())
 }
 
+/// Rays per set in the callgrind mode.
+const CALLGRIND_RAYS: usize = 1 << 16;
+
+/// One function per ray set, so callgrind reports each set apart (the name stops the linker
+/// from folding the identical bodies into one).
+macro_rules! callgrind_passes {
+    ($($name:ident),*) => {$(
+        #[inline(never)]
+        fn $name(scene: &SceneGeometry, rays: &[Ray], kind: Kind) -> usize {
+            std::hint::black_box(stringify!($name));
+            heliodon_pass(scene, rays, kind, false).0
+        }
+    )*};
+}
+callgrind_passes!(
+    callgrind_pass_100k_primary_nearest,
+    callgrind_pass_100k_primary_any,
+    callgrind_pass_100k_random_nearest,
+    callgrind_pass_100k_random_any,
+    callgrind_pass_3k_primary_nearest,
+    callgrind_pass_3k_primary_any,
+    callgrind_pass_3k_random_nearest,
+    callgrind_pass_3k_random_any
+);
+
+/// The callgrind mode's passes over `CALLGRIND_RAYS` primary and random rays.
+fn callgrind_mesh(name: &str, scene: &SceneGeometry, primary: &[Ray], random: &[Ray]) {
+    let primary: Vec<Ray> = primary
+        .iter()
+        .step_by(primary.len() / CALLGRIND_RAYS)
+        .copied()
+        .collect();
+    let random = &random[..CALLGRIND_RAYS];
+    let (n, a) = (Kind::Nearest, Kind::Any);
+    if name.contains("100k") {
+        callgrind_pass_100k_primary_nearest(scene, &primary, n);
+        callgrind_pass_100k_primary_any(scene, &primary, a);
+        callgrind_pass_100k_random_nearest(scene, random, n);
+        callgrind_pass_100k_random_any(scene, random, a);
+    } else {
+        callgrind_pass_3k_primary_nearest(scene, &primary, n);
+        callgrind_pass_3k_primary_any(scene, &primary, a);
+        callgrind_pass_3k_random_nearest(scene, random, n);
+        callgrind_pass_3k_random_any(scene, random, a);
+    }
+}
+
 fn bench_mesh(name: &str, m: TriangleMesh, peer: &mut Option<Peer>, dir: &Path) {
     let b = m.bounds();
     let (c, r) = (b.centre(), 0.5 * b.extent().length());
@@ -231,6 +291,10 @@ fn bench_mesh(name: &str, m: TriangleMesh, peer: &mut Option<Peer>, dir: &Path) 
             Ray::infinite(o, (target - o).normalize_or(Vec3A::Y))
         })
         .collect();
+    if std::env::var_os("HELIODON_RAYS_CALLGRIND").is_some() {
+        callgrind_mesh(name, &scene, &primary, &random);
+        return;
+    }
     let peer_name = peer
         .as_ref()
         .map_or("(no peer)".to_owned(), |p| p.version.clone());
@@ -304,6 +368,14 @@ fn main() {
         Some(load_mesh(&p, &MeshLimits::default()).expect("mesh loads"))
     };
     let dir = tempfile::tempdir().expect("temporary directory");
+    if std::env::var_os("HELIODON_RAYS_CALLGRIND").is_some() {
+        for name in ["bunny_100k.ply", "bunny.obj"] {
+            if let Some(m) = load(name) {
+                bench_mesh(name, m, &mut None, dir.path());
+            }
+        }
+        return;
+    }
     let mut peer = Peer::start(rayon::current_num_threads());
     if let Some(m) = load("bunny_100k.ply") {
         let shapes = vec![Shape::Mesh(m.clone())];

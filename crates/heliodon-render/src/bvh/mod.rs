@@ -304,16 +304,25 @@ impl Bvh {
                         continue;
                     }
                     if ANY_HIT {
-                        // Any hit will do: no order to keep, so no sort. Go to the first,
-                        // push the rest.
+                        // Any hit will do: no order to keep, so no sort. Go to the nearest
+                        // (the likeliest to hold a hit), push the rest.
+                        let mut first = a;
                         let mut m = rest;
+                        while m != 0 {
+                            let k = m.trailing_zeros() as usize;
+                            m &= m - 1;
+                            if near[k] < near[first] {
+                                first = k;
+                            }
+                        }
+                        let mut m = mask & !(1 << first);
                         while m != 0 {
                             let k = m.trailing_zeros() as usize;
                             m &= m - 1;
                             stack[sp] = StackEntry::new(node.child[k], node.count[k], near[k]);
                             sp += 1;
                         }
-                        item = (node.child[a], node.count[a]);
+                        item = (node.child[first], node.count[first]);
                         continue;
                     }
                     // Three or four: sort them by entry distance (insertion sort), push all

@@ -448,16 +448,7 @@ impl EnvironmentSampler {
         let row_sums: Vec<f64> = weights.par_chunks(w).map(|row| row.iter().sum()).collect();
         let total_weight: f64 = row_sums.iter().sum();
         if !(total_weight > 0.0 && total_weight.is_finite()) {
-            return Self {
-                map,
-                rows: Vec::new(),
-                columns: Vec::new(),
-                bilinear: None,
-                texels: Vec::new(),
-                texel_scale: Vec4::ZERO,
-                corner_angles: Vec::new(),
-                total_weight: 0.0,
-            };
+            return Self::dark(map);
         }
         let (rows, row_mass) = cdf_table(&row_sums);
         let mut columns = vec![
@@ -498,22 +489,27 @@ impl EnvironmentSampler {
         }
     }
 
+    /// The sampler of a map with no light to sample (zero total weight): it draws nothing.
+    fn dark(map: EnvironmentMap) -> Self {
+        Self {
+            map,
+            rows: Vec::new(),
+            columns: Vec::new(),
+            bilinear: None,
+            texels: Vec::new(),
+            texel_scale: Vec4::ZERO,
+            corner_angles: Vec::new(),
+            total_weight: 0.0,
+        }
+    }
+
     /// [`Self::new`] for a latlong map: the piecewise-bilinear distribution of `Y sin θ`
     /// ([`bilinear`]) with the `f32` path's texels and pixel-corner angles.
     fn new_latlong(map: EnvironmentMap, luminance: &[f64]) -> Self {
         let (width, height) = (map.image().width(), map.image().height());
         let (w, h) = (width as usize, height as usize);
         let Some(warp) = BilinearWarp::new(luminance, w, h, map.has_horizon_edge()) else {
-            return Self {
-                map,
-                rows: Vec::new(),
-                columns: Vec::new(),
-                bilinear: None,
-                texels: Vec::new(),
-                texel_scale: Vec4::ZERO,
-                corner_angles: Vec::new(),
-                total_weight: 0.0,
-            };
+            return Self::dark(map);
         };
         let scale = map.scale();
         let rgb: Vec<[f32; 3]> = map.image().pixels().map(|p| p.map(|c| c * scale)).collect();

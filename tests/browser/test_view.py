@@ -163,12 +163,16 @@ def shadow_centroid_x(w, h, rgb):
     return sum(dark) / len(dark) - w / 2
 
 
-def wait_converged(page, generation=None):
+def wait_converged(page, generation=None, after=None):
+    """Waits until the page shows a full frame of MAX_SPP of its current view (of view
+    `generation` if given; of a view newer than `after` if given: a control's change is sent
+    up to 25 ms later, so right after one the old view still counts as current)."""
     page.wait_for_function(
         f"""() => {{
             const s = window.heliodon;
             return s.shownGeneration === s.generation && !s.preview && s.spp >= {MAX_SPP}
-                {'' if generation is None else f'&& s.generation === {generation}'};
+                {'' if generation is None else f'&& s.generation === {generation}'}
+                {'' if after is None else f'&& s.generation > {after}'};
         }}""",
         timeout=120_000,
     )
@@ -415,8 +419,9 @@ def test_view_features(server):
 
         # A panorama: the sun found in it shows in the HUD and on the dome.
         page.wait_for_function("() => document.querySelectorAll('#panorama option').length > 1")
+        generation = page.evaluate("window.heliodon.generation")
         page.get_by_label("Panorama", exact=True).select_option("street.pfm")
-        wait_converged(page)
+        wait_converged(page, after=generation)
         page.wait_for_function("() => window.heliodon.panoramaSun !== null && window.heliodon.panoramaSun !== undefined")
         found = page.evaluate("window.heliodon.panoramaSun")
         assert 20 < found["elevation_deg"] < 40, found
@@ -425,8 +430,9 @@ def test_view_features(server):
         _, _, lawn = canvas_rgb(page)
 
         # The holdout ground: the lawn gives way to the photograph's ground.
+        generation = page.evaluate("window.heliodon.generation")
         page.get_by_label("Holdout ground", exact=True).check()
-        wait_converged(page)
+        wait_converged(page, after=generation)
         _, _, holdout = canvas_rgb(page)
         assert mean_abs_diff(lawn, holdout) > 3, "the holdout changes the image"
         screenshot(page, "view-panorama-holdout.png")

@@ -2,16 +2,12 @@
 //! `n` passes and its saved EXR are bit for bit what the facade's batch render of the saved
 //! scene (`[film] spp = n`, as `heliodon render` renders it) gives.
 
-use std::time::Duration;
+mod common;
 
-use futures_util::{SinkExt, StreamExt};
+use common::{connect, next_frame, next_text, origin, send_text, start_scene, view};
 use heliodon::{RenderOptions, Scene};
 use heliodon_image::{Limits, WriteOptions};
 use heliodon_view::frame::{encode_frame, HEADER_BYTES};
-use heliodon_view::{Server, ServerOptions};
-use tokio_tungstenite::tungstenite::client::IntoClientRequest;
-use tokio_tungstenite::tungstenite::http::HeaderValue;
-use tokio_tungstenite::tungstenite::Message;
 
 /// A sphere on a holdout plane under the Preetham sky and its sun, Gaussian filter.
 const SCENE: &str = r#"
@@ -46,68 +42,36 @@ time = "2026-03-20T12:00:00+01:00"
 /// Passes the view stops at.
 const SPP: u32 = 5;
 
-type Socket =
-    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
-
-async fn next(ws: &mut Socket) -> Message {
-    match tokio::time::timeout(Duration::from_secs(60), ws.next()).await {
-        Ok(Some(Ok(m))) => m,
-        other => panic!("no message within 60 s: {other:?}"),
-    }
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_saved_scene_renders_the_views_very_pixels() {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
-    let mut options = ServerOptions::new(dir.path().join("scene.toml"));
-    options.max_spp = SPP;
-    let server = Server::bind(&options).unwrap();
-    let (addr, token) = (server.local_addr(), server.token().to_string());
-    tokio::spawn(server.serve(std::future::pending()));
-    let mut request = format!("ws://{addr}/ws?token={token}")
-        .into_client_request()
-        .unwrap();
-    request.headers_mut().insert(
-        "Origin",
-        HeaderValue::from_str(&format!("http://127.0.0.1:{}", addr.port())).unwrap(),
-    );
-    let (mut ws, _) = tokio_tungstenite::connect_async(request).await.unwrap();
-    let hello: serde_json::Value = loop {
-        if let Message::Text(t) = next(&mut ws).await {
-            break serde_json::from_str(&t).unwrap();
-        }
-    };
-    let mut params = hello["params"].clone();
-    params["minutes"] = serde_json::json!(15 * 60 + 30);
-    let view = serde_json::json!({"type": "view", "generation": 1, "params": params});
-    ws.send(Message::Text(view.to_string().into()))
+    let run = start_scene(SCENE, SPP).await;
+    let mut ws = connect(&run, Some(&origin(&run)), &run.token)
         .await
         .unwrap();
-    // The newest frame wins: wait for the one of SPP passes (the worker then rests).
+    let hello = next_text(&mut ws).await.unwrap();
+    let mut params = hello["params"].clone();
+    params["minutes"] = serde_json::json!(15 * 60 + 30);
+    send_text(&mut ws, view(1, &params)).await;
+    // The newest frame wins: wait for the one of SPP passes (the worker then rests). Header
+    // words 1..8: generation, width, height, spp, flags, ...
     let frame = loop {
-        if let Message::Binary(b) = next(&mut ws).await {
-            let word = |i: usize| u32::from_le_bytes(b[4 * i..4 * i + 4].try_into().unwrap());
-            if word(2) == 1 && word(5) == SPP && word(6) == 0 {
-                break b.to_vec();
-            }
+        let (words, bytes) = next_frame(&mut ws).await;
+        if words[1] == 1 && words[4] == SPP && words[5] == 0 {
+            break bytes;
         }
     };
     for what in ["scene", "exr"] {
         let save = serde_json::json!({"type": "save", "what": what, "operator": "reinhard2002", "exposure_ev": 0.0, "gamma18": false});
-        ws.send(Message::Text(save.to_string().into()))
-            .await
-            .unwrap();
+        send_text(&mut ws, save.to_string()).await;
     }
+    let scene_dir = run.dir.path().join("scene");
     let mut saved = Vec::new();
     while saved.len() < 2 {
-        if let Message::Text(t) = next(&mut ws).await {
-            let m: serde_json::Value = serde_json::from_str(&t).unwrap();
-            assert_ne!(m["type"], "error", "{m}");
-            if m["type"] == "saved" {
-                assert_eq!(m["spp"], SPP);
-                saved.push(dir.path().join(m["file"].as_str().unwrap()));
-            }
+        let m = next_text(&mut ws).await.expect("the socket stays open");
+        assert_ne!(m["type"], "error", "{m}");
+        if m["type"] == "saved" {
+            assert_eq!(m["spp"], SPP);
+            saved.push(scene_dir.join(m["file"].as_str().unwrap()));
         }
     }
     // What `heliodon render` does with the saved scene: its frame 0 at its own settings.
@@ -124,7 +88,7 @@ async fn the_saved_scene_renders_the_views_very_pixels() {
         .count();
     assert_eq!(differing, 0, "RGBE bytes differ");
     // The saved EXR: the same values as the batch render written the same way.
-    let again = dir.path().join("batch.exr");
+    let again = run.dir.path().join("batch.exr");
     heliodon_image::write(&again, &batch.radiance, &WriteOptions::default()).unwrap();
     let page = heliodon_image::read(&saved[1], &Limits::default()).unwrap();
     let render = heliodon_image::read(&again, &Limits::default()).unwrap();

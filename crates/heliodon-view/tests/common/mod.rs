@@ -54,14 +54,21 @@ pub struct Running {
     _stop: tokio::sync::oneshot::Sender<()>,
 }
 
+/// The server on [`SCENE`], refining views up to [`MAX_SPP`].
 pub async fn start() -> Running {
+    start_scene(SCENE, MAX_SPP).await
+}
+
+/// The server on the scene `text`, written to `scene/scene.toml` in a temporary folder,
+/// refining views up to `max_spp`.
+pub async fn start_scene(text: &str, max_spp: u32) -> Running {
     let dir = tempfile::tempdir().unwrap();
     let scene_dir = dir.path().join("scene");
     std::fs::create_dir(&scene_dir).unwrap();
-    std::fs::write(scene_dir.join("scene.toml"), SCENE).unwrap();
+    std::fs::write(scene_dir.join("scene.toml"), text).unwrap();
     std::fs::write(dir.path().join("secret.hdr"), b"not yours").unwrap();
     let mut options = ServerOptions::new(scene_dir.join("scene.toml"));
-    options.max_spp = MAX_SPP;
+    options.max_spp = max_spp;
     let server = Server::bind(&options).unwrap();
     let (addr, token, workers) = (
         server.local_addr(),

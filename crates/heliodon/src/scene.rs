@@ -113,12 +113,30 @@ pub struct Frame {
 /// A frame's lights (sun, sky, environment), built by [`Scene::lights_builder`].
 pub struct Lights(FrameLights);
 
+/// What a frame's lights depend on: nothing for an environment map (`None`), the frame's
+/// time for a sky and sun (`None` for the scene's own `[sun]`).
+type LightsKey = Option<DateTime<FixedOffset>>;
+
+/// The full lights a [`Scene`]'s render scene holds: whose they are, and where their sun is.
+#[derive(Clone, Copy, PartialEq)]
+struct HeldLights {
+    key: LightsKey,
+    /// [`FrameLights::sun_direction`], scene frame.
+    sun_direction: Option<[f32; 3]>,
+}
+
 /// A loaded scene: parsed, every key checked, meshes read, frames resolved.
 pub struct Scene {
     desc: SceneDescription,
     path: Option<PathBuf>,
     base: PathBuf,
     render_scene: Mutex<RenderScene>,
+    /// Whose full lights `render_scene` holds (`None`: preview lights, or lights installed
+    /// by [`Scene::set_lights`]), so that [`Scene::render_with`] builds a frame's lights
+    /// only when they differ: once for a scene lit by an environment map, whose lights do
+    /// not depend on time, and not again for frame 0 right after loading. Locked only
+    /// while `render_scene` is.
+    held_lights: Mutex<Option<HeldLights>>,
     has_holdout: bool,
     /// Direction towards the sun of frame 0's lights, scene frame (the sky's, or the one
     /// found in the environment map).
@@ -224,6 +242,10 @@ impl Scene {
                 sun: lights.sun,
                 lights: stat.lights,
             }),
+            held_lights: Mutex::new((detail == LightDetail::Full).then(|| HeldLights {
+                key: lights_key(&desc, frames[0].time),
+                sun_direction,
+            })),
             desc,
             path: None,
             base,
@@ -395,14 +417,23 @@ impl Scene {
                 ))
             })?
             .clone();
-        let lights = build_lights(&self.desc, &self.base, info.time).map_err(input)?;
-        let mut scene = self
-            .render_scene
-            .lock()
-            .map_err(|_| crate::error::Error::Failed("a previous render panicked".into()))?;
-        scene.environment = lights.environment;
-        scene.background = lights.background;
-        scene.sun = lights.sun;
+        let poisoned = || crate::error::Error::Failed("a previous render panicked".into());
+        let mut scene = self.render_scene.lock().map_err(|_| poisoned())?;
+        let mut held = self.held_lights.lock().map_err(|_| poisoned())?;
+        let key = lights_key(&self.desc, info.time);
+        let sun_direction = match *held {
+            Some(h) if h.key == key => h.sun_direction,
+            _ => {
+                let lights = build_lights(&self.desc, &self.base, info.time).map_err(input)?;
+                scene.environment = lights.environment;
+                scene.background = lights.background;
+                scene.sun = lights.sun;
+                let sun_direction = lights.sun_direction.map(|d| [d.x, d.y, d.z]);
+                *held = Some(HeldLights { key, sun_direction });
+                sun_direction
+            }
+        };
+        drop(held);
         let (mut out, mean_spp) = match &refinement.adaptive {
             Some(adaptive) => {
                 let (out, counts) = render_adaptive(&scene, settings, adaptive, progress);
@@ -426,7 +457,7 @@ impl Scene {
             radiance: out.image,
             alpha,
             shadow: self.has_holdout.then_some(out.shadow),
-            sun_direction: lights.sun_direction.map(|d| [d.x, d.y, d.z]),
+            sun_direction,
             discarded_samples: out.discarded_samples,
             mean_spp,
         })
@@ -513,6 +544,10 @@ impl Scene {
         scene.environment = lights.0.environment;
         scene.background = lights.0.background;
         scene.sun = lights.0.sun;
+        *self
+            .held_lights
+            .get_mut()
+            .map_err(|_| crate::error::Error::Failed("a previous render panicked".into()))? = None;
         Ok(())
     }
 
@@ -561,6 +596,15 @@ pub(crate) fn extension(path: &Path) -> String {
 }
 
 /// toml's multi-line error as one line (its first), with the caret line dropped.
+/// The [`LightsKey`] of a frame at `time` ([`FrameInfo::time`]).
+fn lights_key(desc: &SceneDescription, time: Option<DateTime<FixedOffset>>) -> LightsKey {
+    if desc.environment.is_some() {
+        None
+    } else {
+        time
+    }
+}
+
 fn one_line(message: &str) -> String {
     let mut lines = message.lines().filter(|l| !l.trim().is_empty());
     let first = lines.next().unwrap_or("invalid TOML").trim().to_string();
@@ -745,6 +789,77 @@ azimuth_deg = 120
         let lights = quick.lights_builder(LightDetail::Full)().unwrap();
         quick.set_lights(lights).unwrap();
         assert_eq!(quick.render_pass(&settings).unwrap().data(), want.data());
+    }
+
+    /// Settings of a 2-spp render of `scene`.
+    fn two_spp(scene: &Scene) -> RenderSettings {
+        RenderSettings {
+            spp: 2,
+            ..scene.settings(&RenderOptions::default()).unwrap()
+        }
+    }
+
+    /// Each frame of a day renders under its own sun whichever frame came before: the
+    /// lights held from the last frame (or from loading) are reused only for the same
+    /// time, and preview lights are never taken for full ones.
+    #[test]
+    fn a_frame_renders_under_its_own_lights_whatever_came_before() {
+        let day = SCENE.replace(
+            "[sun]\nzenith_deg = 50\nazimuth_deg = 120\n",
+            "[sun]\nlatitude_deg = 55.8\nlongitude_deg = 12.5\ntime = \"2026-03-20T12:00:00+01:00\"\n\n[animation]\nstart = \"2026-03-20T09:00:00+01:00\"\nend = \"2026-03-20T15:00:00+01:00\"\nframes = 3\n",
+        );
+        let render = |scene: &Scene, index: usize| {
+            let frame = scene
+                .render_with(index, &two_spp(scene), &Refinement::default(), &|_| {})
+                .unwrap();
+            (frame.radiance.data().to_vec(), frame.sun_direction)
+        };
+        let fresh = |index: usize| render(&Scene::from_toml_str(&day, ".").unwrap(), index);
+        let (first, last) = (fresh(0), fresh(2));
+        assert_ne!(first.0, last.0);
+        assert_ne!(first.1, last.1);
+        let scene = Scene::from_toml_str(&day, ".").unwrap();
+        assert_eq!(render(&scene, 2), last);
+        assert_eq!(render(&scene, 0), first);
+        assert_eq!(render(&scene, 0), first);
+        let preview = Scene::from_toml_str_with(&day, ".", LightDetail::Preview).unwrap();
+        assert_eq!(render(&preview, 0), first);
+    }
+
+    /// A scene lit by an environment map reads and tabulates the map once, when it is
+    /// loaded: its frames render the same after the file is gone.
+    #[test]
+    fn an_environment_map_is_read_once_for_every_frame() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut map = RgbImage::new(16, 8);
+        for (i, px) in map.data_mut().chunks_exact_mut(3).enumerate() {
+            px.copy_from_slice(&[
+                0.5 + (i % 16) as f32 / 16.0,
+                1.0,
+                1.5 - (i / 16) as f32 / 8.0,
+            ]);
+        }
+        let path = dir.path().join("map.exr");
+        heliodon_image::codec::write(&path, &map, &Default::default()).unwrap();
+        let text = SCENE.replace(
+            "[sky]\nmodel = \"preetham\"\nturbidity = 3\n",
+            "[sky]\nmodel = \"none\"\n\n[environment]\nfile = \"map.exr\"\nprojection = \"latlong\"\n",
+        )
+        .replace("[sun]\nzenith_deg = 50\nazimuth_deg = 120\n", "[sun]\nenabled = false\n");
+        let scene = Scene::from_toml_str(&text, dir.path()).unwrap();
+        let settings = two_spp(&scene);
+        let frame = |scene: &Scene| {
+            scene
+                .render_with(0, &settings, &Refinement::default(), &|_| {})
+                .unwrap()
+                .radiance
+        };
+        let before = frame(&scene);
+        assert!(before.data().iter().any(|&v| v > 0.0));
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(frame(&scene).data(), before.data());
+        // A scene loaded now cannot find the map: it was not read from some cache.
+        assert!(Scene::from_toml_str(&text, dir.path()).is_err());
     }
 
     /// A pass told to stop renders no more rows and leaves an empty film behind.

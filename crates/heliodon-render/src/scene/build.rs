@@ -679,9 +679,10 @@ pub fn build_lights_with(
         } else {
             None
         };
-        let background = EnvironmentLight::new(EnvironmentSampler::new(map.clone()));
         return Ok(match detected {
             Some(region) => {
+                // Camera rays see the whole map; light sampling takes the sun out of it.
+                let background = EnvironmentLight::new(EnvironmentSampler::new(map.clone()));
                 let (rest, disk) = split_sun(&map, &region);
                 let direction = vec3a(disk.direction);
                 let radiance = Vec3A::new(

@@ -21,8 +21,18 @@
 //!   over the segments, then a linear inversion inside the one drawn;
 //! * **conditional in `u`** at that `v`: the blend `g = (1 − t) k_a f_a + t k_b f_b` of the
 //!   two rows is piecewise linear between the node columns, and its cumulative integral is
-//!   the same blend of the two rows' own cumulative tables: a binary search over the
-//!   blended table (two reads per step), then a linear inversion inside the cell.
+//!   the same blend of the two rows' own cumulative tables: a search over the blended
+//!   table, then a linear inversion inside the cell.
+//!
+//! Both searches start from guide tables (Chen and Wang's "cutpoint" index, Devroye,
+//! *Non-Uniform Random Variate Generation*, 1986, §III.2.4): entry `k` of a table of `M + 1`
+//! holds the last cell whose cumulative sum is at most `k / M` of the total, so the cell of
+//! a uniform number `r` lies between entries `⌊r M⌋` and `⌊r M⌋ + 1`. For the blend of two
+//! rows, whose normalised cumulative table is a convex combination of the rows' own, the
+//! cell lies between the smaller of the two rows' lower entries and the larger of their
+//! upper ones (where both rows' sums are below `r`, so is the blend; where both are above,
+//! so is the blend). The draw then reads one or two cache lines of each table where a
+//! binary search over a 1024-cell row reads ten; the cell found is the same.
 //!
 //! Both steps are monotonic in their uniform number (`u` up to the wrap from the last
 //! cell, which straddles `u = 0`, to the first): neighbouring sample points stay
@@ -56,6 +66,50 @@ struct RowTable {
     factor: Vec<f64>,
     /// Cumulative masses over the segments, `segments + 1` entries from 0 to 1.
     cdf: Vec<f64>,
+    /// Guide entries over `cdf`, `segments + 1` of them (module documentation).
+    guide: Vec<u32>,
+}
+
+/// The guide table of the cumulative sums `c(0) = 0 ≤ c(1) ≤ … ≤ c(n)` of `n` cells, with
+/// `len + 1` entries: entry `k` is the last cell `x < n` with `c(x) ≤ (k / len) c(n)`.
+fn guide_table(c: impl Fn(usize) -> f64, n: usize, len: usize, out: &mut Vec<u32>) {
+    let total = c(n);
+    let mut x = 0;
+    for k in 0..=len {
+        let level = k as f64 / len as f64 * total;
+        while x + 1 < n && c(x + 1) <= level {
+            x += 1;
+        }
+        out.push(x as u32);
+    }
+}
+
+/// The last cell `x < n` with `c(x) ≤ target` (`c` non-decreasing, `c(0) ≤ target`),
+/// binary-searched in `lo ..= hi`, the range a guide table gives, then stepped to the exact
+/// answer should rounding have put it outside: the same cell as a search of all `n`.
+#[inline]
+fn search_from(c: impl Fn(usize) -> f64, n: usize, target: f64, lo: usize, hi: usize) -> usize {
+    let (mut x, mut len) = (lo.min(n - 1), hi.min(n - 1).saturating_sub(lo) + 1);
+    while len > 1 {
+        let half = len / 2;
+        if c(x + half) <= target {
+            x += half;
+        }
+        len -= half;
+    }
+    while x > 0 && c(x) > target {
+        x -= 1;
+    }
+    while x + 1 < n && c(x + 1) <= target {
+        x += 1;
+    }
+    x
+}
+
+/// The guide entries `k` and `k + 1` around the uniform number `r` for a table of `len + 1`.
+#[inline]
+fn guide_index(r: f64, len: usize) -> usize {
+    ((r * len as f64) as usize).min(len - 1)
 }
 
 /// The piecewise-bilinear distribution of a latlong map (module documentation).
@@ -73,6 +127,9 @@ pub(super) struct BilinearWarp {
     /// between node columns `j` and `j + 1` (wrapping), in units of `1 / W`, beside the
     /// node weight, so that the draw's last search steps have read the nodes of its cell.
     cumulative: Vec<[f32; 2]>,
+    /// For each row, [`Guide::len`]` + 1` entries: the last cell `x < W` with `S_y(x) ≤
+    /// (k / len) S_y(W)` for `k = 0 ..= len` (module documentation).
+    column_guide: Vec<u32>,
     /// Mean node weight of each row, `S_y(W) / W`: the row interpolant's integral over `u`.
     row_mean: Vec<f64>,
     segments: Vec<Segment>,
@@ -88,6 +145,12 @@ pub(super) struct WarpSample {
     pub u: f64,
     pub v: f64,
     pub pdf_uv: f64,
+}
+
+/// Entries of a row's column guide, less one: a quarter of the cells, so that a draw's range
+/// holds about four cells (32 bytes of the cumulative table) where the row is even.
+fn column_guide_len(width: usize) -> usize {
+    (width / 4).max(1)
 }
 
 /// Inverts the cumulative distribution of the density `∝ (1 − x) a + x b` on `[0, 1)` at
@@ -166,7 +229,10 @@ impl BilinearWarp {
         let nodes: Vec<f32> = f.iter().map(|&x| (x / total) as f32).collect();
         let row_mean: Vec<f64> = row_mean.iter().map(|&m| m / total).collect();
         let mut cumulative = Vec::with_capacity((w + 1) * h);
+        let guide_len = column_guide_len(w);
+        let mut column_guide = Vec::with_capacity((guide_len + 1) * h);
         for row in nodes.chunks(w) {
+            let start = cumulative.len();
             let mut sum = 0.0f64;
             cumulative.push([0.0, row[0]]);
             for x in 0..w {
@@ -174,6 +240,8 @@ impl BilinearWarp {
                 sum += 0.5 * (f64::from(row[x]) + f64::from(next));
                 cumulative.push([sum as f32, next]);
             }
+            let table = &cumulative[start..];
+            guide_table(|x| f64::from(table[x][0]), w, guide_len, &mut column_guide);
         }
         let mut warp = Self {
             width: w,
@@ -181,11 +249,13 @@ impl BilinearWarp {
             horizon_edge,
             nodes,
             cumulative,
+            column_guide,
             row_mean,
             segments,
             full: RowTable {
                 factor: Vec::new(),
                 cdf: Vec::new(),
+                guide: Vec::new(),
             },
             upper: None,
         };
@@ -215,7 +285,10 @@ impl BilinearWarp {
             sum += mass(s, &factor);
             cdf.push(sum);
         }
-        Some(RowTable { factor, cdf })
+        let n = self.segments.len();
+        let mut guide = Vec::with_capacity(n + 1);
+        guide_table(|k| cdf[k], n, n, &mut guide);
+        Some(RowTable { factor, cdf, guide })
     }
 
     /// The whole sphere's `p_uv` at each pixel centre (row-major), for the binary16 texels.
@@ -253,7 +326,9 @@ impl BilinearWarp {
         let cdf = &table.cdf;
         let n = self.segments.len();
         let target = u1 * cdf[n];
-        let k = cdf.partition_point(|&c| c <= target).clamp(1, n) - 1;
+        let g = guide_index(u1, n);
+        let (lo, hi) = (table.guide[g] as usize, table.guide[g + 1] as usize);
+        let k = search_from(|k| cdf[k], n, target, lo, hi);
         let seg = self.segments[k];
         let (ka, kb) = (table.factor[seg.a], table.factor[seg.b]);
         let mass = cdf[k + 1] - cdf[k];
@@ -278,15 +353,23 @@ impl BilinearWarp {
             return None;
         }
         let target = u2 * total;
-        // Branch-free lower bound: the last cell x < W with C(x) ≤ target.
-        let (mut x, mut len) = (0usize, w);
-        while len > 1 {
-            let half = len / 2;
-            if c(x + half) <= target {
-                x += half;
+        // The last cell x < W with C(x) ≤ target, between the two rows' guide entries (of
+        // those rows that weigh in the blend).
+        let m = column_guide_len(w);
+        let g = guide_index(u2, m);
+        let guide = |y: usize| &self.column_guide[y * (m + 1) + g..y * (m + 1) + g + 2];
+        let (lo, hi) = match (
+            wa * f64::from(sa[w][0]) > 0.0,
+            wb * f64::from(sb[w][0]) > 0.0,
+        ) {
+            (true, true) => {
+                let (ga, gb) = (guide(seg.a), guide(seg.b));
+                (ga[0].min(gb[0]), ga[1].max(gb[1]))
             }
-            len -= half;
-        }
+            (true, false) => (guide(seg.a)[0], guide(seg.a)[1]),
+            (false, _) => (guide(seg.b)[0], guide(seg.b)[1]),
+        };
+        let x = search_from(c, w, target, lo as usize, hi as usize);
         let g0 = wa * f64::from(sa[x][1]) + wb * f64::from(sb[x][1]);
         let g1 = wa * f64::from(sa[x + 1][1]) + wb * f64::from(sb[x + 1][1]);
         let (c0, c1) = (c(x), c(x + 1));
@@ -476,6 +559,71 @@ mod tests {
             assert!((r / ratios[0] - 1.0).abs() < 1e-6, "{ratios:?}");
         }
         assert_eq!(warp.pdf_uv(8.5 / w as f64, v, false), 0.0);
+    }
+
+    /// The last cell with `c(x) ≤ target` by a search of all cells (`partition_point`).
+    fn full_search(c: &[f64], target: f64) -> usize {
+        let n = c.len() - 1;
+        c[..n].partition_point(|&x| x <= target).clamp(1, n) - 1
+    }
+
+    /// Cumulative sums of a row with runs of empty cells and a spike, and of a second one.
+    fn rows() -> [Vec<f64>; 2] {
+        let cells = |f: &dyn Fn(usize) -> f64| {
+            let mut c = vec![0.0];
+            for x in 0..200 {
+                c.push(c[x] + f(x));
+            }
+            c
+        };
+        [
+            cells(&|x| if (40..90).contains(&x) { 0.0 } else { 1.0 + (x % 7) as f64 } + if x == 150 { 3e3 } else { 0.0 }),
+            cells(&|x| if x < 120 { 0.0 } else { (x - 119) as f64 }),
+        ]
+    }
+
+    /// `search_from` finds the cell a full search finds from any range, right or wrong,
+    /// and the guide's range holds the answer for each row and for blends of the two
+    /// (module documentation), so that the steps after the search are rarely taken.
+    #[test]
+    fn guided_search_finds_the_full_searchs_cell() {
+        let [a, b] = rows();
+        let n = a.len() - 1;
+        let (mut ga, mut gb) = (Vec::new(), Vec::new());
+        let len = 50;
+        guide_table(|x| a[x], n, len, &mut ga);
+        guide_table(|x| b[x], n, len, &mut gb);
+        for i in 0..4000 {
+            let r = (f64::from(i) + 0.5) / 4000.0;
+            let g = guide_index(r, len);
+            for wa in [0.0, 0.25, 1.0] {
+                let wb = 1.0 - wa;
+                let blend: Vec<f64> = a.iter().zip(&b).map(|(x, y)| wa * x + wb * y).collect();
+                let target = r * blend[n];
+                let expected = full_search(&blend, target);
+                let c = |x: usize| blend[x];
+                let (lo, hi) = match (wa > 0.0, wb > 0.0) {
+                    (true, true) => (ga[g].min(gb[g]), ga[g + 1].max(gb[g + 1])),
+                    (true, false) => (ga[g], ga[g + 1]),
+                    (false, _) => (gb[g], gb[g + 1]),
+                };
+                let (lo, hi) = (lo as usize, hi as usize);
+                assert!(
+                    (lo..=hi).contains(&expected),
+                    "r {r} wa {wa}: {expected} not in {lo}..={hi}"
+                );
+                assert_eq!(search_from(c, n, target, lo, hi), expected);
+                for (lo, hi) in [
+                    (0, n - 1),
+                    (0, 0),
+                    (n - 1, n - 1),
+                    (expected + 3, expected + 9),
+                    (0, expected / 2),
+                ] {
+                    assert_eq!(search_from(c, n, target, lo, hi), expected, "{lo}..={hi}");
+                }
+            }
+        }
     }
 
     /// `sample_linear` inverts the linear density's cumulative distribution.

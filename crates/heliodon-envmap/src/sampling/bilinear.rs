@@ -31,8 +31,9 @@
 //! rows, whose normalised cumulative table is a convex combination of the rows' own, the
 //! cell lies between the smaller of the two rows' lower entries and the larger of their
 //! upper ones (where both rows' sums are below `r`, so is the blend; where both are above,
-//! so is the blend). The draw then reads one or two cache lines of each table where a
-//! binary search over a 1024-cell row reads ten; the cell found is the same.
+//! so is the blend). Each segment keeps these bounds of its two rows side by side, so the
+//! draw reads one line of guide and one or two of each row's table where a binary search
+//! over a 1024-cell row reads ten of each; the cell found is the same.
 //!
 //! Both steps are monotonic in their uniform number (`u` up to the wrap from the last
 //! cell, which straddles `u = 0`, to the first): neighbouring sample points stay
@@ -127,9 +128,13 @@ pub(super) struct BilinearWarp {
     /// between node columns `j` and `j + 1` (wrapping), in units of `1 / W`, beside the
     /// node weight, so that the draw's last search steps have read the nodes of its cell.
     cumulative: Vec<[f32; 2]>,
-    /// For each row, [`Guide::len`]` + 1` entries: the last cell `x < W` with `S_y(x) ≤
-    /// (k / len) S_y(W)` for `k = 0 ..= len` (module documentation).
-    column_guide: Vec<u32>,
+    /// For each segment, [`column_guide_len`]` + 1` entries `k`: the smaller and the
+    /// larger over its rows `y` (those with weight) of the last cell `x < W` with `S_y(x) ≤
+    /// (k / len) S_y(W)` (module documentation).
+    column_guide: Vec<[u32; 2]>,
+    /// `S_y(W)` of each row (the last entry of its cumulative table), a small table that
+    /// stays in cache where the rows' ends are two more lines to fetch per draw.
+    row_total: Vec<f32>,
     /// Mean node weight of each row, `S_y(W) / W`: the row interpolant's integral over `u`.
     row_mean: Vec<f64>,
     segments: Vec<Segment>,
@@ -230,7 +235,7 @@ impl BilinearWarp {
         let row_mean: Vec<f64> = row_mean.iter().map(|&m| m / total).collect();
         let mut cumulative = Vec::with_capacity((w + 1) * h);
         let guide_len = column_guide_len(w);
-        let mut column_guide = Vec::with_capacity((guide_len + 1) * h);
+        let mut row_guide = Vec::with_capacity((guide_len + 1) * h);
         for row in nodes.chunks(w) {
             let start = cumulative.len();
             let mut sum = 0.0f64;
@@ -241,8 +246,29 @@ impl BilinearWarp {
                 cumulative.push([sum as f32, next]);
             }
             let table = &cumulative[start..];
-            guide_table(|x| f64::from(table[x][0]), w, guide_len, &mut column_guide);
+            guide_table(|x| f64::from(table[x][0]), w, guide_len, &mut row_guide);
         }
+        let mut column_guide = Vec::with_capacity((guide_len + 1) * segments.len());
+        for s in &segments {
+            let lit = |y: usize| cumulative[y * (w + 1) + w][0] > 0.0;
+            let rows: Vec<&[u32]> = [s.a, s.b]
+                .into_iter()
+                .filter(|&y| lit(y))
+                .map(|y| &row_guide[y * (guide_len + 1)..(y + 1) * (guide_len + 1)])
+                .collect();
+            for k in 0..=guide_len {
+                let (lo, hi) = rows
+                    .iter()
+                    .fold((u32::MAX, 0), |(lo, hi), g| (lo.min(g[k]), hi.max(g[k])));
+                // A segment of two dark rows is never drawn; search all of it regardless.
+                column_guide.push(if rows.is_empty() {
+                    [0, w as u32 - 1]
+                } else {
+                    [lo, hi]
+                });
+            }
+        }
+        let row_total = (0..h).map(|y| cumulative[y * (w + 1) + w][0]).collect();
         let mut warp = Self {
             width: w,
             height: h,
@@ -250,6 +276,7 @@ impl BilinearWarp {
             nodes,
             cumulative,
             column_guide,
+            row_total,
             row_mean,
             segments,
             full: RowTable {
@@ -348,27 +375,15 @@ impl BilinearWarp {
         let sa = &self.cumulative[seg.a * (w + 1)..(seg.a + 1) * (w + 1)];
         let sb = &self.cumulative[seg.b * (w + 1)..(seg.b + 1) * (w + 1)];
         let c = |x: usize| wa * f64::from(sa[x][0]) + wb * f64::from(sb[x][0]);
-        let total = c(w);
+        let total = wa * f64::from(self.row_total[seg.a]) + wb * f64::from(self.row_total[seg.b]);
         if total.is_nan() || total <= 0.0 {
             return None;
         }
         let target = u2 * total;
-        // The last cell x < W with C(x) ≤ target, between the two rows' guide entries (of
-        // those rows that weigh in the blend).
+        // The last cell x < W with C(x) ≤ target, between the segment's guide bounds.
         let m = column_guide_len(w);
-        let g = guide_index(u2, m);
-        let guide = |y: usize| &self.column_guide[y * (m + 1) + g..y * (m + 1) + g + 2];
-        let (lo, hi) = match (
-            wa * f64::from(sa[w][0]) > 0.0,
-            wb * f64::from(sb[w][0]) > 0.0,
-        ) {
-            (true, true) => {
-                let (ga, gb) = (guide(seg.a), guide(seg.b));
-                (ga[0].min(gb[0]), ga[1].max(gb[1]))
-            }
-            (true, false) => (guide(seg.a)[0], guide(seg.a)[1]),
-            (false, _) => (guide(seg.b)[0], guide(seg.b)[1]),
-        };
+        let g = k * (m + 1) + guide_index(u2, m);
+        let (lo, hi) = (self.column_guide[g][0], self.column_guide[g + 1][1]);
         let x = search_from(c, w, target, lo as usize, hi as usize);
         let g0 = wa * f64::from(sa[x][1]) + wb * f64::from(sb[x][1]);
         let g1 = wa * f64::from(sa[x + 1][1]) + wb * f64::from(sb[x + 1][1]);
@@ -583,8 +598,9 @@ mod tests {
     }
 
     /// `search_from` finds the cell a full search finds from any range, right or wrong,
-    /// and the guide's range holds the answer for each row and for blends of the two
-    /// (module documentation), so that the steps after the search are rarely taken.
+    /// and the union of two rows' guide ranges holds the answer for each row and for blends
+    /// of the two (module documentation), so that the steps after the search are rarely
+    /// taken.
     #[test]
     fn guided_search_finds_the_full_searchs_cell() {
         let [a, b] = rows();
@@ -602,11 +618,7 @@ mod tests {
                 let target = r * blend[n];
                 let expected = full_search(&blend, target);
                 let c = |x: usize| blend[x];
-                let (lo, hi) = match (wa > 0.0, wb > 0.0) {
-                    (true, true) => (ga[g].min(gb[g]), ga[g + 1].max(gb[g + 1])),
-                    (true, false) => (ga[g], ga[g + 1]),
-                    (false, _) => (gb[g], gb[g + 1]),
-                };
+                let (lo, hi) = (ga[g].min(gb[g]), ga[g + 1].max(gb[g + 1]));
                 let (lo, hi) = (lo as usize, hi as usize);
                 assert!(
                     (lo..=hi).contains(&expected),

@@ -53,7 +53,8 @@
 //! Rendering reads the sampler at every path vertex, at random places of a map much larger
 //! than a core's L2 cache, so its tables are packed to touch few cache lines:
 //! * the bilinear warp's tables (`sampling/bilinear.rs`): `f32` node weights and each row's `f32`
-//!   cumulative integral, `W + 1` entries; a draw searches the blend of two rows' tables;
+//!   cumulative integral, `W + 1` entries; a draw searches the blend of two rows' tables
+//!   from a guide table that puts it within a few cells of its answer;
 //! * the radiance for lighting and a binary16 copy of the node weights for MIS weights are
 //!   four binary16 numbers per pixel (8 bytes, half the size of `f32` texels), each channel
 //!   scaled by a power of two to fit binary16's range; lights divide by the `f64` density

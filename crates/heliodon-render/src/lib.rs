@@ -41,7 +41,7 @@ pub mod scene;
 
 use glam::{Vec2, Vec3, Vec3A};
 
-pub use bvh::{Bvh, Isa};
+pub use bvh::Bvh;
 use geometry::triangle::{PacketHit, TrianglePacket, WatertightRay, LANES};
 pub use geometry::{Aabb, GeometryError, Hit, Plane, Ray, Sphere, Transform, TriangleMesh};
 
@@ -94,8 +94,6 @@ pub struct SceneGeometry {
     sphere_bvh: Bvh,
     /// Spheres with their shape ids, in BVH leaf order.
     spheres: Vec<(Sphere, u32)>,
-    /// The instruction set the triangle queries run with.
-    isa: Isa,
 }
 
 impl SceneGeometry {
@@ -188,19 +186,7 @@ impl SceneGeometry {
             triangle_ids,
             sphere_bvh,
             spheres,
-            isa: Isa::detect(),
         })
-    }
-
-    /// The instruction set the triangle queries run with ([`Isa::detect`] unless set).
-    pub fn isa(&self) -> Isa {
-        self.isa
-    }
-
-    /// Runs the triangle queries with `isa` (e.g. [`Isa::Baseline`], to compare the two
-    /// compilations of the ray core); the hits do not change.
-    pub fn set_isa(&mut self, isa: Isa) {
-        self.isa = isa;
     }
 
     /// The shapes, indexed by shape id.
@@ -236,10 +222,8 @@ impl SceneGeometry {
             sphere_ray.t_max = t;
         }
         let mut best_sphere = None;
-        self.sphere_bvh.traverse::<false, _>(
-            Isa::Baseline,
-            &sphere_ray,
-            |start, count, mut t_max| {
+        self.sphere_bvh
+            .traverse::<false, _>(&sphere_ray, |start, count, mut t_max| {
                 let mut found = None;
                 for k in start..start + count {
                     if let Some(t) = self.spheres[k].0.intersect_t(&Ray { t_max, ..*ray }) {
@@ -249,8 +233,7 @@ impl SceneGeometry {
                     }
                 }
                 found
-            },
-        );
+            });
         if let Some((k, t)) = best_sphere {
             let (s, shape) = self.spheres[k];
             let point = ray.at(t);
@@ -283,7 +266,7 @@ impl SceneGeometry {
         // rays of a framed object reach none.
         let mut wt: Option<WatertightRay> = None;
         self.triangle_bvh
-            .traverse::<ANY_HIT, _>(self.isa, ray, |start, count, mut t_max| {
+            .traverse::<ANY_HIT, _>(ray, |start, count, mut t_max| {
                 let wt = wt.get_or_insert_with(|| WatertightRay::new(ray));
                 let mut found = None;
                 let end = start + count;
@@ -336,7 +319,7 @@ impl SceneGeometry {
         self.trace_triangles::<true>(ray, |_, _| {}).is_some()
             || self
                 .sphere_bvh
-                .traverse::<true, _>(Isa::Baseline, ray, |start, count, t_max| {
+                .traverse::<true, _>(ray, |start, count, t_max| {
                     self.spheres[start..start + count]
                         .iter()
                         .find_map(|(s, _)| s.intersect_t(&Ray { t_max, ..*ray }))

@@ -20,9 +20,6 @@
 //! `Sync`: any number of threads may trace through one `Bvh` at once.
 
 mod build;
-mod isa;
-
-pub use isa::Isa;
 
 use glam::{Vec3A, Vec4};
 
@@ -170,121 +167,6 @@ impl SlabRay {
     }
 }
 
-/// The slab test with one fused multiply-add per plane, for the AVX2 + FMA compilation:
-/// `t = plane · inv_dir − origin · inv_dir`, with the per-ray product `origin · inv_dir`
-/// computed once (as Embree's and Ylitie et al. 2017's traversals do, §3.3 of "Efficient
-/// Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs", HPG). That product is
-/// rounded, by up to u·|o·inv| (u = 2⁻²⁴) absolute, which for a box near an origin far from
-/// the world origin is not small against the distance; so it is stored moved down by a
-/// bound on that error for the near planes and up for the far ones (`8u·|o·inv| + 2⁻¹²⁶`,
-/// which also covers rounding the moved constant). The fused product–sum then rounds once
-/// (relative u, less than the subtraction and product of [`SlabRay`]), so [`SLAB_FAR_SCALE`]
-/// still keeps the test conservative (Ize 2013, §3): it never culls a box [`SlabRay`] keeps
-/// on the exact ray, and may keep a few more; the hits are the same.
-#[cfg(target_arch = "x86_64")]
-#[derive(Clone, Copy)]
-struct FmaSlabRay {
-    inv_dir: [Vec4; 3],
-    /// Per axis: `−origin · inv_dir` moved down (`[0]`, near planes) and up (`[1]`, far).
-    offset: [[Vec4; 2]; 3],
-    /// Per axis: index of the near plane (0 = minimum when the direction is ≥ 0).
-    near: [usize; 3],
-    fma: pulp::x86::V3,
-}
-
-#[cfg(target_arch = "x86_64")]
-impl FmaSlabRay {
-    #[inline(always)]
-    fn new(ray: &Ray, v3: pulp::x86::V3) -> Self {
-        // As in [`SlabRay::new`], a tiny stand-in of the same sign for (near) zero
-        // direction components, here at least |origin|·2⁻¹⁰⁰ so that |origin · inv_dir|
-        // ≤ 2¹⁰⁰ stays finite (no ∞ − ∞ = NaN below). The stand-in ray leaves the exact
-        // one's slab only after t ≥ ulp(origin) / (|origin|·2⁻¹⁰⁰) ≥ 2⁷⁶ m.
-        let d = ray.dir;
-        let tiny = (ray.origin.abs() * 2f32.powi(-100)).max(Vec3A::splat(1e-30));
-        let safe = Vec3A::select(d.abs().cmplt(tiny), tiny.copysign(d), d);
-        let inv = safe.recip();
-        let near = |a: usize| usize::from(inv[a] < 0.0);
-        let inv_dir = [0, 1, 2].map(|a| Vec4::splat(inv[a]));
-        let offset = [0, 1, 2].map(|a| {
-            let q = Vec4::splat(ray.origin[a] * inv[a]);
-            let err = q.abs() * 2f32.powi(-21) + Vec4::splat(f32::MIN_POSITIVE);
-            [-q - err, -q + err]
-        });
-        Self {
-            inv_dir,
-            offset,
-            near: [near(0), near(1), near(2)],
-            fma: v3,
-        }
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-impl BoxTest for FmaSlabRay {
-    #[inline(always)]
-    fn hit(&self, node: &Node, t_max: f32) -> (u32, Vec4) {
-        let fma = |p: Vec4, inv: Vec4, c: Vec4| -> Vec4 {
-            self.fma
-                .fma
-                ._mm_fmadd_ps(p.into(), inv.into(), c.into())
-                .into()
-        };
-        let slab = |a: usize| {
-            let n = self.near[a];
-            let t0 = fma(node.planes[a][n], self.inv_dir[a], self.offset[a][0]);
-            let t1 = fma(node.planes[a][1 - n], self.inv_dir[a], self.offset[a][1]);
-            (t0, t1)
-        };
-        let (x0, x1) = slab(0);
-        let (y0, y1) = slab(1);
-        let (z0, z1) = slab(2);
-        let near = x0.max(y0).max(z0.max(Vec4::ZERO));
-        let far = (x1.min(y1).min(z1) * SLAB_FAR_SCALE).min(Vec4::splat(t_max));
-        (near.cmple(far).bitmask(), near)
-    }
-}
-
-/// The ray's test against the four child boxes of a node.
-trait BoxTest: Copy {
-    /// Entry distances into the four child boxes, and a bit mask of the children entered
-    /// within `[0, t_max]`.
-    fn hit(&self, node: &Node, t_max: f32) -> (u32, Vec4);
-}
-
-impl BoxTest for SlabRay {
-    #[inline(always)]
-    fn hit(&self, node: &Node, t_max: f32) -> (u32, Vec4) {
-        SlabRay::hit(self, node, t_max)
-    }
-}
-
-/// A traversal run by `pulp`'s `vectorize` with AVX2 + FMA enabled: a struct with an
-/// `#[inline(always)]` call, not a closure, so that the whole loop is inlined into (and
-/// compiled for) the target-feature function.
-#[cfg(target_arch = "x86_64")]
-struct Query<'a, const ANY_HIT: bool, F> {
-    bvh: &'a Bvh,
-    ray: &'a Ray,
-    leaf: F,
-    v3: pulp::x86::V3,
-}
-
-#[cfg(target_arch = "x86_64")]
-impl<const ANY_HIT: bool, F> pulp::NullaryFnOnce for Query<'_, ANY_HIT, F>
-where
-    F: FnMut(usize, usize, f32) -> Option<f32>,
-{
-    type Output = Option<f32>;
-
-    #[inline(always)]
-    fn call(self) -> Option<f32> {
-        let slab = FmaSlabRay::new(self.ray, self.v3);
-        self.bvh
-            .traverse_box::<ANY_HIT, F>(slab, self.ray.t_max, self.leaf)
-    }
-}
-
 /// A bounding volume hierarchy over primitives given by their boxes.
 #[derive(Debug, Clone, Default)]
 pub struct Bvh {
@@ -349,56 +231,30 @@ impl Bvh {
         }
     }
 
-    /// Visits the leaves the ray may reach before `t_max`, nearest box first, with the
-    /// traversal (and the inlined `leaf`) compiled for `isa`.
+    /// Visits the leaves the ray may reach before `t_max`, nearest box first.
     ///
     /// `leaf(start, count, t_max)` tests the `count` primitives at positions
     /// `start..start + count` of the primitive order (`start` a multiple of `lanes`) and
     /// returns the nearest hit distance within `(0, t_max)`, if any. With `ANY_HIT` the
     /// traversal stops at the first hit; otherwise `t_max` shrinks to each hit found.
-    /// Returns the last accepted hit distance (the nearest, without `ANY_HIT`). Mark `leaf`
-    /// `#[inline(always)]`: a leaf test that is not inlined runs with the baseline
-    /// instruction set.
+    /// Returns the last accepted hit distance (the nearest, without `ANY_HIT`).
     #[inline(always)]
-    pub fn traverse<const ANY_HIT: bool, F>(&self, isa: Isa, ray: &Ray, leaf: F) -> Option<f32>
+    pub fn traverse<const ANY_HIT: bool, F>(&self, ray: &Ray, leaf: F) -> Option<f32>
     where
         F: FnMut(usize, usize, f32) -> Option<f32>,
     {
         if self.nodes.is_empty() {
             return None;
         }
-        match isa {
-            Isa::Baseline => self.traverse_box::<ANY_HIT, _>(SlabRay::new(ray), ray.t_max, leaf),
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2Fma(v3) => v3.vectorize(Query::<ANY_HIT, F> {
-                bvh: self,
-                ray,
-                leaf,
-                v3,
-            }),
-        }
-    }
-
-    /// [`Bvh::traverse`] of a non-empty tree with the box test `slab`: picks the stack.
-    #[inline(always)]
-    fn traverse_box<const ANY_HIT: bool, F>(
-        &self,
-        slab: impl BoxTest,
-        t_max: f32,
-        leaf: F,
-    ) -> Option<f32>
-    where
-        F: FnMut(usize, usize, f32) -> Option<f32>,
-    {
         if self.stack_size <= SMALL_STACK {
             let mut stack = [StackEntry::ZERO; SMALL_STACK];
-            self.traverse_with::<ANY_HIT, F>(slab, t_max, leaf, &mut stack)
+            self.traverse_with::<ANY_HIT, F>(ray, leaf, &mut stack)
         } else if self.stack_size <= INLINE_STACK {
             let mut stack = [StackEntry::ZERO; INLINE_STACK];
-            self.traverse_with::<ANY_HIT, F>(slab, t_max, leaf, &mut stack)
+            self.traverse_with::<ANY_HIT, F>(ray, leaf, &mut stack)
         } else {
             let mut stack = vec![StackEntry::ZERO; self.stack_size];
-            self.traverse_with::<ANY_HIT, F>(slab, t_max, leaf, &mut stack)
+            self.traverse_with::<ANY_HIT, F>(ray, leaf, &mut stack)
         }
     }
 
@@ -406,14 +262,15 @@ impl Bvh {
     #[inline(always)]
     fn traverse_with<const ANY_HIT: bool, F>(
         &self,
-        slab: impl BoxTest,
-        mut t_max: f32,
+        ray: &Ray,
         mut leaf: F,
         stack: &mut [StackEntry],
     ) -> Option<f32>
     where
         F: FnMut(usize, usize, f32) -> Option<f32>,
     {
+        let slab = SlabRay::new(ray);
+        let mut t_max = ray.t_max;
         let mut found = None;
         let mut sp = 0usize;
         let mut item = (0u32, 0u32);
@@ -611,15 +468,11 @@ mod tests {
                 .filter(|&t| t > 0.0 && t < t_max)
                 .min_by(f32::total_cmp)
         };
-        let t = bvh
-            .traverse::<false, _>(Isa::detect(), &ray, &mut leaf)
-            .unwrap();
+        let t = bvh.traverse::<false, _>(&ray, &mut leaf).unwrap();
         assert!((t - 0.8).abs() < 1e-5);
         // Front to back with culling: far fewer leaves than the 100 / 8 on the ray's path.
         assert!(visits.get() <= 3, "{}", visits.get());
-        assert!(bvh
-            .traverse::<true, _>(Isa::detect(), &ray, &mut leaf)
-            .is_some());
+        assert!(bvh.traverse::<true, _>(&ray, &mut leaf).is_some());
         // Backwards (−x) from the same point: box 5 is left at x = 10.5, t = 0.2.
         let back = Ray::infinite(Vec3A::new(10.7, 0.1, 0.0), -Vec3A::X);
         let mut back_leaf = |start: usize, count: usize, t_max: f32| {
@@ -629,18 +482,14 @@ mod tests {
                 .filter(|&t| t > 0.0 && t < t_max)
                 .min_by(f32::total_cmp)
         };
-        let t = bvh
-            .traverse::<false, _>(Isa::detect(), &back, &mut back_leaf)
-            .unwrap();
+        let t = bvh.traverse::<false, _>(&back, &mut back_leaf).unwrap();
         assert!((t - 0.2).abs() < 1e-5);
         // Missing ray.
         let miss = Ray::infinite(Vec3A::new(0.0, 5.0, 0.0), Vec3A::X);
-        assert!(bvh
-            .traverse::<false, _>(Isa::detect(), &miss, &mut leaf)
-            .is_none());
+        assert!(bvh.traverse::<false, _>(&miss, &mut leaf).is_none());
         // Empty hierarchy.
         assert!(Bvh::build(&[], 4)
-            .traverse::<false, _>(Isa::detect(), &ray, &mut leaf)
+            .traverse::<false, _>(&ray, &mut leaf)
             .is_none());
     }
 
@@ -726,12 +575,9 @@ mod tests {
                         .filter(|&t| t > 0.0 && t < t_max)
                         .min_by(f32::total_cmp)
                 };
-                let t = inline.traverse::<false, _>(Isa::Baseline, &ray, leaf);
-                for isa in [Isa::Baseline, Isa::detect()] {
-                    assert_eq!(inline.traverse::<false, _>(isa, &ray, leaf), t);
-                    assert_eq!(heap.traverse::<false, _>(isa, &ray, leaf), t);
-                    assert_eq!(mid.traverse::<false, _>(isa, &ray, leaf), t);
-                }
+                let t = inline.traverse::<false, _>(&ray, leaf);
+                assert_eq!(heap.traverse::<false, _>(&ray, leaf), t);
+                assert_eq!(mid.traverse::<false, _>(&ray, leaf), t);
                 // A box 0.5 m away on both sides of each gap, except past the last box.
                 let expect = d < 0.0 || gap < 199;
                 assert_eq!(t.is_some(), expect, "gap {gap} dir {d}");
@@ -831,16 +677,6 @@ mod tests {
         let mesh = test_mesh(&mut rng);
         let scene = crate::SceneGeometry::new(vec![crate::Shape::Mesh(mesh.clone())])
             .expect("scene builds");
-        // The same scene traced by the baseline (SSE2) compilation of the ray core: it
-        // must give the same hits bit for bit as the detected one (AVX2 + FMA where the
-        // CPU has them; the project's machines do, so the comparison is not vacuous there).
-        let mut baseline = scene.clone();
-        baseline.set_isa(Isa::Baseline);
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            assert!(matches!(scene.isa(), Isa::Avx2Fma(_)));
-        }
         let mut hits = 0;
         let n = 3000;
         for i in 0..n {
@@ -863,13 +699,7 @@ mod tests {
             let ray = Ray::new(origin, dir, t_max);
             let reference = exhaustive(&mesh, &ray);
             let hit = scene.intersect(&ray);
-            assert_eq!(
-                baseline.intersect(&ray),
-                hit,
-                "ray {i}: baseline compilation"
-            );
             assert_eq!(scene.occluded(&ray), reference.is_some(), "ray {i}");
-            assert_eq!(baseline.occluded(&ray), reference.is_some(), "ray {i}");
             match (hit, reference) {
                 (None, None) => {}
                 (Some(h), Some((t, prims))) => {
@@ -885,9 +715,11 @@ mod tests {
                     // decides at t itself).
                     for cut in [t, t.next_up(), t * (1.0 + 1e-6)] {
                         let short = Ray::new(origin, dir, cut);
-                        let expect = exhaustive(&mesh, &short).is_some();
-                        assert_eq!(scene.occluded(&short), expect, "ray {i} cut at {cut}");
-                        assert_eq!(baseline.occluded(&short), expect, "ray {i} cut at {cut}");
+                        assert_eq!(
+                            scene.occluded(&short),
+                            exhaustive(&mesh, &short).is_some(),
+                            "ray {i} cut at {cut}"
+                        );
                     }
                 }
                 (h, r) => panic!("ray {i}: BVH {h:?}, exhaustive {r:?}"),

@@ -5,7 +5,7 @@ Subcommands:
   scene    WORK W H SPP [--source FILE]
                                  WORK/scene.toml: FILE (../scene.toml) with the [film] replaced
   report   WORK --heliodon-times FILE [--spp N] [--ref-spp N] [--repeats N] [--scalar]
-           [--samplers a,b,..] [--label NAME]
+           [--samplers a,b,..] [--label NAME] [--heliodon BIN]
                                  Mitsuba renders with each sampler, the cached reference,
                                  errors, efficiencies, the table (and WORK/summary_NAME.json)
   rays                           Mitsuba ray-cast rates on the bunny (as heliodon's benches/rays.rs)
@@ -30,6 +30,7 @@ import json
 import math
 import os
 import re
+import subprocess
 import sys
 import time
 import tomllib
@@ -277,6 +278,44 @@ def reference(work, ref_spp):
     return img
 
 
+def heliodon_reference(work, ref_spp, heliodon):
+    """heliodon's own converged image: two renders of ref_spp / 2 samples with seeds of their
+    own (independent randomisations of its Owen-scrambled Sobol' points), cached like the
+    Mitsuba reference (keyed by the scene and its environment map; the binary that made it is
+    recorded beside it). Returns (their mean, the variance of that mean per value,
+    mean((a - b)^2) / 4, which the self-convergence errors take out)."""
+    desc = load_desc(work)
+    key = json.dumps(desc, sort_keys=True) + f"|heliodon|{ref_spp}"
+    env_file = "sky.exr" if desc.get("sky", {}).get("model", "none") != "none" else "env.exr"
+    with open(os.path.join(work, env_file), "rb") as f:
+        env_hash = hashlib.sha256(f.read()).hexdigest()
+    h = hashlib.sha256((key + env_hash).encode()).hexdigest()[:12]
+    halves = [os.path.join(work, f"heliodon_reference_{ref_spp}spp_{h}_{k}.exr") for k in "ab"]
+    if all(os.path.exists(p) for p in halves):
+        print(f"heliodon reference: cached {os.path.basename(halves[0])} and _b")
+    else:
+        print(f"heliodon reference: rendering 2 x {ref_spp // 2} spp (cached afterwards) ...",
+              flush=True)
+        t0 = time.perf_counter()
+        for seed, path in zip((1_000_001, 1_000_002), halves):
+            subprocess.run([heliodon, "render", os.path.join(work, "scene.toml"),
+                            "--spp", str(ref_spp // 2), "--seed", str(seed), "--threads",
+                            str(THREADS), "--overwrite", "--output", path],
+                           check=True, stdout=subprocess.DEVNULL)
+        with open(halves[0] + ".binary", "w") as f:
+            f.write(heliodon + "\n")
+        print(f"heliodon reference: {time.perf_counter() - t0:.1f} s")
+    a, b = (read_exr(p) for p in halves)
+    return 0.5 * (a + b), float(np.mean((a - b) ** 2)) / 4.0
+
+
+def own_errors(img, ref, ref_variance):
+    """Relative RMSE of img against the converged image of the same renderer, the reference's
+    own noise (variance per value, ref_variance) taken out: E[(x - r)^2] = MSE(x) + Var(r)."""
+    mse = float(np.mean((img - ref) ** 2)) - ref_variance
+    return math.sqrt(max(mse, 0.0)) / float(ref.mean())
+
+
 def errors(img, ref):
     d = img - ref
     rmse = float(np.sqrt(np.mean(d * d)))
@@ -349,6 +388,11 @@ def report(args):
                                 "heliodon_over_this": eff_h / eff})
     with open(os.path.join(work, f"summary_{args.label}.json"), "w") as f:
         json.dump(summary, f, indent=1)
+    if args.heliodon:
+        own = own_table(args, rows, ref, hel_time)
+        summary["own_reference"] = own
+        with open(os.path.join(work, f"summary_{args.label}.json"), "w") as f:
+            json.dump(summary, f, indent=1)
     img_h, img_m = rows[0][5], rows[1][5]
     mean_diff = img_h.mean() / img_m.mean() - 1.0
     best = max(rows[1:], key=lambda r: 1.0 / (errors(r[5], ref)[1] ** 2 * r[3]))
@@ -367,6 +411,59 @@ def report(args):
         print("WARNING: means differ by more than 2 %: the scenes are not the same")
         return 1
     return 0
+
+
+def own_table(args, rows, ref_m, hel_time):
+    """Efficiency from each renderer's error against its OWN converged image, with that image's
+    noise taken out, beside the table against Mitsuba's reference. Against Mitsuba's reference
+    every row's MSE also holds (a) the reference's own noise, the same constant for every row,
+    which pulls all ratios towards 1, and (b) for heliodon, where its converged image differs
+    from Mitsuba's on purpose (shading normals at silhouettes, the sky model at the horizon,
+    the sun a disk, the shadow-terminator offset), that difference as a floor no sample count
+    lowers. This table measures noise per second alone; how far the two converged images are
+    apart is printed below it."""
+    ref_h, var_h = heliodon_reference(args.work, args.ref_spp, args.heliodon)
+    # Mitsuba's reference is ref_spp independent samples; its independent row, s samples of
+    # the same estimator, has E[MSE] = sigma^2 / s + sigma^2 / ref_spp, so the reference's
+    # variance is MSE * s / (s + ref_spp).
+    ind = next((r for r in rows[1:] if r[1] == "llvm independent"), None)
+    if ind is None:
+        print("(no own-reference table: it needs Mitsuba's independent sampler in --samplers)")
+        return None
+    mse_ind = float(np.mean((ind[5] - ref_m) ** 2))
+    var_m = mse_ind * ind[2] / (ind[2] + args.ref_spp)
+    print()
+    print(f"each renderer against its own converged image ({args.ref_spp} spp, its noise taken "
+          f"out: heliodon's from its two halves, Mitsuba's from the independent row)")
+    print(f"{'renderer':<10} | {'variant':<22} | {'spp':>4} | {'seconds':>8} | {'own rel RMSE':>12} | "
+          f"{'1/(relRMSE^2 s)':>15} | {'heliodon / this':>15}")
+    print("-" * 104)
+    out = {"var_ref_heliodon": var_h, "var_ref_mitsuba": var_m, "rows": []}
+    rel_h = own_errors(rows[0][5], ref_h, var_h)
+    eff_h = 1.0 / (rel_h ** 2 * hel_time) if rel_h > 0 else float("inf")
+    best = None
+    for i, (name, variant, taken, secs, _first, img) in enumerate(rows):
+        rel = rel_h if i == 0 else own_errors(img, ref_m, var_m)
+        eff = 1.0 / (rel ** 2 * secs) if rel > 0 else float("inf")
+        ratio = eff_h / eff
+        print(f"{name:<10} | {variant:<22} | {taken:4d} | {secs:8.3f} | {rel:12.4f} | {eff:15.1f} | "
+              f"{ratio:15.2f}")
+        out["rows"].append({"renderer": name, "variant": variant, "own_rel_rmse": rel,
+                            "efficiency": eff, "heliodon_over_this": ratio})
+        if i > 0 and variant.startswith("llvm") and (best is None or ratio < best[1]):
+            best = (variant, ratio)
+    # The two converged images: their RMS difference with both noises taken out.
+    diff2 = float(np.mean((ref_h - ref_m) ** 2)) - var_h - var_m
+    model = math.sqrt(max(diff2, 0.0)) / float(ref_m.mean())
+    print()
+    print(f"efficiency heliodon / mitsuba's best sampler ({best[0]}), each against its own "
+          f"converged image: {best[1]:.2f}")
+    print(f"converged images: heliodon's mean {100 * (ref_h.mean() / ref_m.mean() - 1):+.2f}% "
+          f"from Mitsuba's, RMS difference {model:.4f} of the mean (the noise of both taken out)")
+    out["best"] = {"variant": best[0], "heliodon_over_this": best[1]}
+    out["converged_rel_rms_difference"] = model
+    out["converged_mean_difference"] = float(ref_h.mean() / ref_m.mean() - 1)
+    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -454,6 +551,9 @@ def main():
     a.add_argument("--samplers", default="independent,multijitter,orthogonal,ldsampler",
                    help="Mitsuba samplers to time, comma-separated")
     a.add_argument("--label", default="hdri", help="the scene's name in the table and summary")
+    a.add_argument("--heliodon", default=None,
+                   help="heliodon binary: also render heliodon's own converged image and "
+                        "report each renderer's efficiency against its own")
     sub.add_parser("rays")
     args = p.parse_args()
     if args.cmd == "prepare":

@@ -92,7 +92,7 @@ for scene in $scenes; do
     # 6. Mitsuba renders with each sampler, reference, errors, the table.
     echo "== $scene: mitsuba 3"
     "$py" "$here/bench.py" report "$work" --heliodon-times "$times" --ref-spp "$ref_spp" \
-        --heliodon-spp "$hspp" --label "$scene" \
+        --heliodon-spp "$hspp" --label "$scene" --heliodon "$heliodon" \
         --repeats "$repeats" $([ "$quick" = 1 ] || echo --scalar) || status=$?
 done
 

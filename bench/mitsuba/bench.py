@@ -417,11 +417,13 @@ def own_table(args, rows, ref_m, hel_time):
     """Efficiency from each renderer's error against its OWN converged image, with that image's
     noise taken out, beside the table against Mitsuba's reference. Against Mitsuba's reference
     every row's MSE also holds (a) the reference's own noise, the same constant for every row,
-    which pulls all ratios towards 1, and (b) for heliodon, where its converged image differs
-    from Mitsuba's on purpose (shading normals at silhouettes, the sky model at the horizon,
-    the sun a disk, the shadow-terminator offset), that difference as a floor no sample count
-    lowers. This table measures noise per second alone; how far the two converged images are
-    apart is printed below it."""
+    which pulls all ratios towards 1, and (b) for heliodon, wherever its converged image differs
+    from Mitsuba's, that difference as a floor no sample count lowers. Seen (3x3-smoothed
+    difference of the 256-spp references): silhouette pixels of the bunny's ears up to 25 %
+    brighter, where heliodon's shading-normal handling keeps them from going dark (issue 13),
+    and on the HDRI scene horizontal streaks in the panorama seen directly, not explained yet.
+    This table measures noise per second alone; how far the two converged images are apart is
+    printed below it."""
     ref_h, var_h = heliodon_reference(args.work, args.ref_spp, args.heliodon)
     # Mitsuba's reference is ref_spp independent samples; its independent row, s samples of
     # the same estimator, has E[MSE] = sigma^2 / s + sigma^2 / ref_spp, so the reference's

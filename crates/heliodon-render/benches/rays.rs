@@ -30,6 +30,10 @@
 //! ```
 //!
 //! gives instructions and simulated L1 and L2 misses per set, which the load does not change.
+//!
+//! The box tests run with the widest instruction set the CPU has
+//! ([`heliodon_render::Isa::detect`]: one 256-bit AVX2 test per 8-wide node on most
+//! x86-64); `HELIODON_RAYS_ISA=baseline` times the baseline one (two SSE2 halves) instead.
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -38,7 +42,7 @@ use std::time::Instant;
 
 use glam::Vec3A;
 use heliodon_render::mesh_io::{load_mesh, MeshLimits};
-use heliodon_render::{Ray, SceneGeometry, Shape, TriangleMesh};
+use heliodon_render::{Isa, Ray, SceneGeometry, Shape, TriangleMesh};
 use rayon::prelude::*;
 
 const RES: usize = 1024;
@@ -271,13 +275,17 @@ fn callgrind_mesh(name: &str, scene: &SceneGeometry, primary: &[Ray], random: &[
 fn bench_mesh(name: &str, m: TriangleMesh, peer: &mut Option<Peer>, dir: &Path) {
     let b = m.bounds();
     let (c, r) = (b.centre(), 0.5 * b.extent().length());
-    let scene = SceneGeometry::new(vec![Shape::Mesh(m)]).expect("scene builds");
+    let mut scene = SceneGeometry::new(vec![Shape::Mesh(m)]).expect("scene builds");
+    if std::env::var_os("HELIODON_RAYS_ISA").is_some_and(|v| v == "baseline") {
+        scene.set_isa(Isa::Baseline);
+    }
     let threads = rayon::current_num_threads();
     println!(
-        "\n{name}: {} triangles, {} BVH nodes, depth {}; load average {} at the start",
+        "\n{name}: {} triangles, {} BVH nodes, depth {}, box test {}; load average {} at the start",
         scene.triangle_count(),
         scene.triangle_bvh().node_count(),
         scene.triangle_bvh().depth(),
+        scene.triangle_bvh().isa().name(),
         load_average()
     );
     let primary: Vec<Ray> = (0..RES * RES)

@@ -41,7 +41,7 @@ pub mod scene;
 
 use glam::{Vec2, Vec3, Vec3A};
 
-pub use bvh::Bvh;
+pub use bvh::{Bvh, Isa};
 use geometry::triangle::{PacketHit, TrianglePacket, WatertightRay, LANES};
 pub use geometry::{Aabb, GeometryError, Hit, Plane, Ray, Sphere, Transform, TriangleMesh};
 
@@ -187,6 +187,13 @@ impl SceneGeometry {
             sphere_bvh,
             spheres,
         })
+    }
+
+    /// Runs the box tests of both hierarchies with `isa` (e.g. [`Isa::Baseline`], to
+    /// compare the two compilations of the traversal); the hits do not change.
+    pub fn set_isa(&mut self, isa: Isa) {
+        self.triangle_bvh.set_isa(isa);
+        self.sphere_bvh.set_isa(isa);
     }
 
     /// The shapes, indexed by shape id.

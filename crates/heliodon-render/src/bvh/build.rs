@@ -22,6 +22,7 @@ const _: () = assert!(MAX_LEAF >= 2);
 /// binary node costs about a third of one. Measured on the bunnies of benches/rays.rs
 /// (callgrind, instructions and simulated cache misses per ray): 0.2–0.4 all give leaves of
 /// one packet and 4–5 % less work than 1.0, which kept leaves of two half-filled packets.
+/// (Tuned for the 4-wide tree; kept, not re-tuned, for the 8-wide one.)
 const TRAVERSAL_COST: f32 = 0.3;
 /// Below this, subtrees are built on the current thread.
 const PARALLEL_MIN: usize = 4096;
@@ -56,7 +57,7 @@ enum BuildNode {
 
 /// The flattened hierarchy.
 pub(super) struct Built {
-    /// 4-wide nodes, root at 0.
+    /// 8-wide nodes, root at 0.
     pub nodes: Vec<Node>,
     /// Primitive order, each leaf padded with [`Bvh::PADDING`](super::Bvh::PADDING) to a
     /// multiple of the lane count.
@@ -65,7 +66,7 @@ pub(super) struct Built {
     pub bounds: Aabb,
 }
 
-/// Builds the binary SAH tree, collapses it to 4-wide nodes (children of a node stored in
+/// Builds the binary SAH tree, collapses it to 8-wide nodes (children of a node stored in
 /// one node, root at 0) and lays the leaves out in depth-first order, each starting at a
 /// multiple of `lanes`. Boxes that are empty or not finite are left out.
 pub(super) fn build(bounds: &[Aabb], lanes: usize) -> Built {
@@ -108,9 +109,9 @@ impl BuildNode {
     }
 }
 
-/// Writes the 4-wide node at `slot` for a binary inner node with `children`: the two,
+/// Writes the 8-wide node at `slot` for a binary inner node with `children`: the two,
 /// then repeatedly the inner child of largest surface area replaced by its own two
-/// children (Wald, Benthin & Boulos 2008, §3), until there are four or only leaves.
+/// children (Wald, Benthin & Boulos 2008, §3), until there are eight or only leaves.
 fn flatten(
     children: &[BuildNode; 2],
     slot: usize,

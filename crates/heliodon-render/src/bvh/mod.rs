@@ -1,41 +1,48 @@
-//! Bounding volume hierarchy: binned-SAH build, collapsed to a 4-wide tree whose nodes
-//! hold their four child boxes as a structure of arrays, traversed with a stack in
+//! Bounding volume hierarchy: binned-SAH build, collapsed to an 8-wide tree whose nodes
+//! hold their eight child boxes as a structure of arrays, traversed with a stack in
 //! front-to-back order.
 //!
 //! A [`Bvh`] indexes primitives by their bounding boxes only; the caller keeps the
 //! primitives in [`Bvh::primitive_order`] so a leaf's range is contiguous in memory, and
-//! supplies the leaf test as a closure at traversal time (monomorphised, so the primitive
-//! test inlines into the loop). Each leaf starts at a multiple of the `lanes` given to
-//! [`Bvh::build`], so a caller can store a leaf's primitives as packets of `lanes` and test
-//! a whole packet at once.
+//! supplies the leaf test as a closure at traversal time (monomorphised). Each leaf starts
+//! at a multiple of the `lanes` given to [`Bvh::build`], so a caller can store a leaf's
+//! primitives as packets of `lanes` and test a whole packet at once.
 //!
-//! The binary SAH tree is collapsed into a 4-wide one (Wald, Benthin & Boulos 2008,
+//! The binary SAH tree is collapsed into an 8-wide one (Wald, Benthin & Boulos 2008,
 //! "Getting Rid of Packets – Efficient SIMD Single-Ray Traversal using Multi-branching
-//! BVHs", IEEE Symposium on Interactive Ray Tracing, §3): each node keeps the boxes of up
-//! to four children as six 4-lane plane arrays, so one ray meets four boxes in one set of
-//! 4-wide operations ([`glam::Vec4`], SSE2 / NEON on the usual targets). The near and far
-//! plane of each axis are picked once per ray from the sign of its direction (Williams et
-//! al. 2005, "An Efficient and Robust Ray–Box Intersection Algorithm", JGT 10(1), §3), and
-//! hit children are visited nearest first. The structure is immutable after the build and
-//! `Sync`: any number of threads may trace through one `Bvh` at once.
+//! BVHs", IEEE Symposium on Interactive Ray Tracing, §3; eight wide as Embree's BVH8, Woop
+//! et al. 2014): each node keeps the boxes of up to eight children as six 8-lane plane
+//! arrays, so one ray meets eight boxes in one set of 256-bit AVX operations where the CPU
+//! has AVX2 (chosen at run time, [`Isa`]), or two sets of 4-wide ones ([`glam::Vec4`],
+//! SSE2 / NEON) otherwise, with the same results bit for bit. The near and far plane of
+//! each axis are picked once per ray from the sign of its direction (Williams et al. 2005,
+//! "An Efficient and Robust Ray–Box Intersection Algorithm", JGT 10(1), §3), and hit
+//! children are visited nearest first (only the hit ones are sorted). The structure is
+//! immutable after the build and `Sync`: any number of threads may trace through one `Bvh`
+//! at once.
 
 mod build;
+mod isa;
+
+pub use isa::Isa;
 
 use glam::{Vec3A, Vec4};
 
 use crate::geometry::{Aabb, Ray};
 
-/// Deepest binary tree the build makes; the 4-wide tree is at most as deep.
+/// Deepest binary tree the build makes; the 8-wide tree is at most as deep.
 const MAX_DEPTH: usize = 96;
 /// Children per node.
-pub(crate) const WIDTH: usize = 4;
-/// Traversal stack kept on the call stack; trees that may need more (deeper than about 21
-/// levels, which only degenerate inputs give) trace with a heap stack instead.
-const INLINE_STACK: usize = 64;
-/// The stack of trees up to 10 levels deep (most scenes, up to a few 100 k triangles): half
-/// of [`INLINE_STACK`], so that zeroing it costs each ray half as much.
-const SMALL_STACK: usize = 30;
-
+pub(crate) const WIDTH: usize = 8;
+/// Lanes of one half of a node's box test on 4-wide SIMD (SSE2 / NEON).
+const HALF: usize = WIDTH / 2;
+/// Traversal stack kept on the call stack; trees that may need more (deeper than 10
+/// levels, which only degenerate inputs or many millions of triangles give) trace with a
+/// heap stack instead.
+const INLINE_STACK: usize = 70;
+/// The stack of trees up to 6 levels deep (most scenes, up to a few 100 k triangles), so
+/// that zeroing it costs each ray less than [`INLINE_STACK`].
+const SMALL_STACK: usize = 42;
 /// A traversal stack entry in 64 bits: the child index (low 32 bits), and the bits of the
 /// entry distance (high 32 bits) with their [`COUNT_BITS`] lowest mantissa bits replaced by
 /// the leaf count (0 for an inner node). Half the size of a `(u32, u32, f32)`, so the
@@ -72,23 +79,25 @@ impl StackEntry {
     }
 }
 
-/// A 4-wide node: the boxes of its children as planes `planes[axis][0]` (minima) and
-/// `planes[axis][1]` (maxima), lane `i` for child `i`, m. Child `i` is an inner node at
-/// `child[i]` when `count[i] == 0`, or a leaf of `count[i]` primitives starting at position
-/// `child[i]` of the primitive order. Unused slots have an empty box (never hit).
+/// An 8-wide node: the boxes of its children as planes `planes[axis][0]` (minima) and
+/// `planes[axis][1]` (maxima), lane `i` for child `i`, m (Embree's BVH8 layout: Woop et
+/// al. 2014, "Embree: A Kernel Framework for Efficient CPU Ray Tracing", ACM TOG 33(4),
+/// §4.1). Child `i` is an inner node at `child[i]` when `count[i] == 0`, or a leaf of
+/// `count[i]` primitives starting at position `child[i]` of the primitive order. Unused
+/// slots have an empty box (never hit). 256 bytes: four cache lines, the planes in three.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(64))]
 pub(crate) struct Node {
-    planes: [[Vec4; 2]; 3],
+    planes: [[[f32; WIDTH]; 2]; 3],
     child: [u32; WIDTH],
     count: [u32; WIDTH],
 }
 
-const _: () = assert!(std::mem::size_of::<Node>() == 128);
+const _: () = assert!(std::mem::size_of::<Node>() == 256);
 
 impl Node {
     const EMPTY: Self = Self {
-        planes: [[Vec4::INFINITY, Vec4::NEG_INFINITY]; 3],
+        planes: [[[f32::INFINITY; WIDTH], [f32::NEG_INFINITY; WIDTH]]; 3],
         child: [0; WIDTH],
         count: [0; WIDTH],
     };
@@ -110,6 +119,12 @@ impl Node {
         self.child[i] = child;
         self.count[i] = count;
     }
+
+    /// Lanes `HALF·h .. HALF·(h + 1)` of plane row `planes[axis][side]`.
+    #[inline(always)]
+    fn half(&self, axis: usize, side: usize, h: usize) -> Vec4 {
+        Vec4::from_slice(&self.planes[axis][side][HALF * h..HALF * (h + 1)])
+    }
 }
 
 /// `1 + 2γ₃` with `γₙ = nε / (1 − nε)`, ε = 2⁻²⁴: the factor that makes the far slab
@@ -119,9 +134,17 @@ impl Node {
 const SLAB_FAR_SCALE: f32 =
     1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
+/// The ray's test against the eight child boxes of a node.
+trait BoxTest: Copy {
+    /// Entry distances into the child boxes, and a bit mask of the children entered
+    /// within `[0, t_max]`. An empty box (min = +∞, max = −∞) is never entered: its near
+    /// plane distance is +∞ and its far one −∞ whatever the direction's sign.
+    fn hit(&self, node: &Node, t_max: f32) -> (u32, [f32; WIDTH]);
+}
+
 /// Per-ray data of the slab test (Kay & Kajiya 1986, "Ray tracing complex scenes",
 /// SIGGRAPH; reciprocal direction and per-axis near/far plane choice from Williams et al.
-/// 2005, §3), splatted over the four lanes of a node.
+/// 2005, §3), splatted over four lanes: a node is tested as two halves of four.
 #[derive(Clone, Copy)]
 struct SlabRay {
     origin: [Vec4; 3],
@@ -131,14 +154,9 @@ struct SlabRay {
 }
 
 impl SlabRay {
-    #[inline]
+    #[inline(always)]
     fn new(ray: &Ray) -> Self {
-        // Zero components would give 0·∞ = NaN on a slab plane through the origin; a tiny
-        // stand-in of the same sign keeps every product finite or ±∞, never NaN.
-        let d = ray.dir;
-        let tiny = Vec3A::splat(1e-30);
-        let safe = Vec3A::select(d.abs().cmplt(tiny), tiny.copysign(d), d);
-        let inv = safe.recip();
+        let inv = safe_inv_dir(ray);
         let near = |a: usize| usize::from(inv[a] < 0.0);
         Self {
             origin: [0, 1, 2].map(|a| Vec4::splat(ray.origin[a])),
@@ -146,24 +164,148 @@ impl SlabRay {
             near: [near(0), near(1), near(2)],
         }
     }
+}
 
-    /// Entry distances into the four child boxes, and a bit mask of the children entered
-    /// within `[0, t_max]`. An empty box (min = +∞, max = −∞) is never entered: its near
-    /// plane distance is +∞ and its far one −∞ whatever the direction's sign.
+/// The reciprocal of the ray's direction, 1/m. Zero components would give 0·∞ = NaN on a
+/// slab plane through the origin; a tiny stand-in of the same sign keeps every product
+/// finite or ±∞, never NaN.
+#[inline(always)]
+fn safe_inv_dir(ray: &Ray) -> Vec3A {
+    let d = ray.dir;
+    let tiny = Vec3A::splat(1e-30);
+    Vec3A::select(d.abs().cmplt(tiny), tiny.copysign(d), d).recip()
+}
+
+impl SlabRay {
+    /// The test of children `HALF·h .. HALF·(h + 1)`: their entry distances and the mask
+    /// of those entered within `[0, t_max]` (a method, not a closure: the closure was not
+    /// inlined, a call per half).
     #[inline(always)]
-    fn hit(&self, node: &Node, t_max: f32) -> (u32, Vec4) {
+    fn half(&self, node: &Node, h: usize, t_max: f32) -> (u32, Vec4) {
+        let t = |a: usize, side: usize| (node.half(a, side, h) - self.origin[a]) * self.inv_dir[a];
+        let (x0, y0, z0) = (t(0, self.near[0]), t(1, self.near[1]), t(2, self.near[2]));
+        let (x1, y1, z1) = (
+            t(0, 1 - self.near[0]),
+            t(1, 1 - self.near[1]),
+            t(2, 1 - self.near[2]),
+        );
+        let near = x0.max(y0).max(z0.max(Vec4::ZERO));
+        let far = (x1.min(y1).min(z1) * SLAB_FAR_SCALE).min(Vec4::splat(t_max));
+        (near.cmple(far).bitmask(), near)
+    }
+}
+
+impl BoxTest for SlabRay {
+    #[inline(always)]
+    fn hit(&self, node: &Node, t_max: f32) -> (u32, [f32; WIDTH]) {
+        let mut near = [0.0; WIDTH];
+        let (m0, n0) = self.half(node, 0, t_max);
+        n0.write_to_slice(&mut near[..HALF]);
+        // Children fill the slots from 0, so a node of at most four (the collapse leaves
+        // many, above leaves) has an empty upper half, which no ray enters: skip it.
+        if node.planes[0][0][HALF] == f32::INFINITY {
+            return (m0, near);
+        }
+        let (m1, n1) = self.half(node, 1, t_max);
+        n1.write_to_slice(&mut near[HALF..]);
+        (m0 | (m1 << HALF), near)
+    }
+}
+
+/// The slab test of [`SlabRay`] on all eight children at once with 256-bit AVX
+/// operations: the same IEEE single-precision operations in the same order (no FMA), so the
+/// same masks and distances bit for bit.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Avx2SlabRay {
+    origin: [core::arch::x86_64::__m256; 3],
+    inv_dir: [core::arch::x86_64::__m256; 3],
+    /// Per axis: index of the near plane (0 = minimum when the direction is ≥ 0).
+    near: [usize; 3],
+    v3: pulp::x86::V3,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2SlabRay {
+    #[inline(always)]
+    fn new(ray: &Ray, v3: pulp::x86::V3) -> Self {
+        let inv = safe_inv_dir(ray);
+        let near = |a: usize| usize::from(inv[a] < 0.0);
+        // Written out, not `[0, 1, 2].map(..)`: that one is not inlined into the AVX2
+        // function and costs two calls (each with a `vzeroupper`) per ray.
+        let splat = |v: Vec3A| {
+            let avx = v3.avx;
+            [
+                avx._mm256_set1_ps(v.x),
+                avx._mm256_set1_ps(v.y),
+                avx._mm256_set1_ps(v.z),
+            ]
+        };
+        Self {
+            origin: splat(ray.origin),
+            inv_dir: splat(inv),
+            near: [near(0), near(1), near(2)],
+            v3,
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl BoxTest for Avx2SlabRay {
+    #[inline(always)]
+    fn hit(&self, node: &Node, t_max: f32) -> (u32, [f32; WIDTH]) {
+        use core::arch::x86_64::{__m256, _CMP_LE_OQ};
+        let avx = self.v3.avx;
         let slab = |a: usize| {
             let n = self.near[a];
-            let t0 = (node.planes[a][n] - self.origin[a]) * self.inv_dir[a];
-            let t1 = (node.planes[a][1 - n] - self.origin[a]) * self.inv_dir[a];
-            (t0, t1)
+            let t = |row: &[f32; WIDTH]| {
+                let p: __m256 = pulp::cast(*row);
+                avx._mm256_mul_ps(avx._mm256_sub_ps(p, self.origin[a]), self.inv_dir[a])
+            };
+            (t(&node.planes[a][n]), t(&node.planes[a][1 - n]))
         };
         let (x0, x1) = slab(0);
         let (y0, y1) = slab(1);
         let (z0, z1) = slab(2);
-        let near = x0.max(y0).max(z0.max(Vec4::ZERO));
-        let far = (x1.min(y1).min(z1) * SLAB_FAR_SCALE).min(Vec4::splat(t_max));
-        (near.cmple(far).bitmask(), near)
+        let near = avx._mm256_max_ps(
+            avx._mm256_max_ps(x0, y0),
+            avx._mm256_max_ps(z0, avx._mm256_setzero_ps()),
+        );
+        let far = avx._mm256_min_ps(
+            avx._mm256_mul_ps(
+                avx._mm256_min_ps(avx._mm256_min_ps(x1, y1), z1),
+                avx._mm256_set1_ps(SLAB_FAR_SCALE),
+            ),
+            avx._mm256_set1_ps(t_max),
+        );
+        let mask = avx._mm256_movemask_ps(avx._mm256_cmp_ps::<_CMP_LE_OQ>(near, far));
+        (mask as u32, pulp::cast(near))
+    }
+}
+
+/// A traversal run by `pulp`'s `vectorize` with AVX2 enabled: a struct with an
+/// `#[inline(always)]` call, not a closure, so that the whole loop (and the leaf test) is
+/// inlined into, and compiled for, the target-feature function.
+#[cfg(target_arch = "x86_64")]
+struct Avx2Query<'a, const ANY_HIT: bool, F> {
+    bvh: &'a Bvh,
+    ray: &'a Ray,
+    leaf: F,
+    v3: pulp::x86::V3,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<const ANY_HIT: bool, F> pulp::NullaryFnOnce for Avx2Query<'_, ANY_HIT, F>
+where
+    F: FnMut(usize, usize, f32) -> Option<f32>,
+{
+    type Output = Option<f32>;
+
+    #[inline(always)]
+    fn call(self) -> Option<f32> {
+        let slab = Avx2SlabRay::new(self.ray, self.v3);
+        self.bvh
+            .traverse_box::<ANY_HIT, F>(slab, self.ray.t_max, self.leaf)
     }
 }
 
@@ -175,6 +317,8 @@ pub struct Bvh {
     bounds: Aabb,
     /// Most traversal stack entries a ray can need: `WIDTH − 1` per inner level.
     stack_size: usize,
+    /// The instruction set the box tests run with.
+    isa: Isa,
 }
 
 impl Bvh {
@@ -191,6 +335,7 @@ impl Bvh {
             order: b.order,
             bounds: b.bounds,
             stack_size: 0,
+            isa: Isa::detect(),
         };
         bvh.stack_size = bvh.depth() * (WIDTH - 1);
         bvh
@@ -203,7 +348,7 @@ impl Bvh {
         &self.order
     }
 
-    /// Number of (4-wide) nodes.
+    /// Number of (8-wide) nodes.
     pub fn node_count(&self) -> usize {
         self.nodes.len()
     }
@@ -246,15 +391,49 @@ impl Bvh {
         if self.nodes.is_empty() {
             return None;
         }
+        match self.isa {
+            Isa::Baseline => self.traverse_box::<ANY_HIT, _>(SlabRay::new(ray), ray.t_max, leaf),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2(v3) => v3.vectorize(Avx2Query::<ANY_HIT, F> {
+                bvh: self,
+                ray,
+                leaf,
+                v3,
+            }),
+        }
+    }
+
+    /// The instruction set the box tests run with ([`Isa::detect`] unless set).
+    pub fn isa(&self) -> Isa {
+        self.isa
+    }
+
+    /// Runs the box tests with `isa` (e.g. [`Isa::Baseline`], to compare the two
+    /// compilations of the traversal); the hits do not change.
+    pub fn set_isa(&mut self, isa: Isa) {
+        self.isa = isa;
+    }
+
+    /// [`Bvh::traverse`] of a non-empty tree with the box test `slab`: picks the stack.
+    #[inline(always)]
+    fn traverse_box<const ANY_HIT: bool, F>(
+        &self,
+        slab: impl BoxTest,
+        t_max: f32,
+        leaf: F,
+    ) -> Option<f32>
+    where
+        F: FnMut(usize, usize, f32) -> Option<f32>,
+    {
         if self.stack_size <= SMALL_STACK {
             let mut stack = [StackEntry::ZERO; SMALL_STACK];
-            self.traverse_with::<ANY_HIT, F>(ray, leaf, &mut stack)
+            self.traverse_with::<ANY_HIT, F>(slab, t_max, leaf, &mut stack)
         } else if self.stack_size <= INLINE_STACK {
             let mut stack = [StackEntry::ZERO; INLINE_STACK];
-            self.traverse_with::<ANY_HIT, F>(ray, leaf, &mut stack)
+            self.traverse_with::<ANY_HIT, F>(slab, t_max, leaf, &mut stack)
         } else {
             let mut stack = vec![StackEntry::ZERO; self.stack_size];
-            self.traverse_with::<ANY_HIT, F>(ray, leaf, &mut stack)
+            self.traverse_with::<ANY_HIT, F>(slab, t_max, leaf, &mut stack)
         }
     }
 
@@ -262,15 +441,14 @@ impl Bvh {
     #[inline(always)]
     fn traverse_with<const ANY_HIT: bool, F>(
         &self,
-        ray: &Ray,
+        slab: impl BoxTest,
+        mut t_max: f32,
         mut leaf: F,
         stack: &mut [StackEntry],
     ) -> Option<f32>
     where
         F: FnMut(usize, usize, f32) -> Option<f32>,
     {
-        let slab = SlabRay::new(ray);
-        let mut t_max = ray.t_max;
         let mut found = None;
         let mut sp = 0usize;
         let mut item = (0u32, 0u32);
@@ -293,7 +471,6 @@ impl Bvh {
                         item = (node.child[a], node.count[a]);
                         continue;
                     }
-                    let near = near.to_array();
                     if rest & (rest - 1) == 0 {
                         // Two children entered: push the farther.
                         let b = rest.trailing_zeros() as usize;
@@ -325,7 +502,7 @@ impl Bvh {
                         item = (node.child[first], node.count[first]);
                         continue;
                     }
-                    // Three or four: sort them by entry distance (insertion sort), push all
+                    // Three to eight: sort them by entry distance (insertion sort), push all
                     // but the nearest, farthest first.
                     let mut hits = [(0.0f32, 0usize); WIDTH];
                     let mut n = 0;
@@ -436,6 +613,14 @@ mod tests {
                 total += count;
             }
             assert_eq!(total, 1000);
+            // Children fill each node's slots from 0 (the box test skips an empty upper
+            // half on that promise).
+            for n in &bvh.nodes {
+                let used = (0..WIDTH)
+                    .filter(|&k| !n.child_bounds(k).is_empty())
+                    .count();
+                assert!((0..WIDTH).all(|k| n.child_bounds(k).is_empty() == (k >= used)));
+            }
             // Every inner child's box contains the boxes of its own children.
             for (i, cb) in inner {
                 let n = &bvh.nodes[i as usize];
@@ -445,8 +630,8 @@ mod tests {
                 }
             }
             // Balanced enough: a binary SAH tree on equal boxes on a line is about
-            // log2(1000/8) + small deep, and the 4-wide one about half that.
-            assert!(bvh.depth() < 10, "{}", bvh.depth());
+            // log2(1000/8) + small deep, and the 8-wide one about a third of that.
+            assert!(bvh.depth() <= 5, "{}", bvh.depth());
             assert_eq!(bvh.bounds().min, Vec3A::splat(-0.5));
             assert_eq!(bvh.bounds().max, Vec3A::new(1998.5, 0.5, 0.5));
         }
@@ -576,8 +761,13 @@ mod tests {
                         .min_by(f32::total_cmp)
                 };
                 let t = inline.traverse::<false, _>(&ray, leaf);
-                assert_eq!(heap.traverse::<false, _>(&ray, leaf), t);
-                assert_eq!(mid.traverse::<false, _>(&ray, leaf), t);
+                for isa in [Isa::Baseline, Isa::detect()] {
+                    for tree in [&inline, &heap, &mid] {
+                        let mut tree = tree.clone();
+                        tree.set_isa(isa);
+                        assert_eq!(tree.traverse::<false, _>(&ray, leaf), t, "{}", isa.name());
+                    }
+                }
                 // A box 0.5 m away on both sides of each gap, except past the last box.
                 let expect = d < 0.0 || gap < 199;
                 assert_eq!(t.is_some(), expect, "gap {gap} dir {d}");
@@ -677,6 +867,16 @@ mod tests {
         let mesh = test_mesh(&mut rng);
         let scene = crate::SceneGeometry::new(vec![crate::Shape::Mesh(mesh.clone())])
             .expect("scene builds");
+        // The same scene traced with the baseline (two SSE2 halves per node) box test: it
+        // must give the same hits bit for bit as the detected one (one AVX2 test per node
+        // where the CPU has AVX2; the project's machines do, so the comparison is not
+        // vacuous there).
+        let mut baseline = scene.clone();
+        baseline.set_isa(Isa::Baseline);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            assert!(matches!(scene.triangle_bvh.isa(), Isa::Avx2(_)));
+        }
         let mut hits = 0;
         let n = 3000;
         for i in 0..n {
@@ -699,7 +899,9 @@ mod tests {
             let ray = Ray::new(origin, dir, t_max);
             let reference = exhaustive(&mesh, &ray);
             let hit = scene.intersect(&ray);
+            assert_eq!(baseline.intersect(&ray), hit, "ray {i}: baseline box test");
             assert_eq!(scene.occluded(&ray), reference.is_some(), "ray {i}");
+            assert_eq!(baseline.occluded(&ray), reference.is_some(), "ray {i}");
             match (hit, reference) {
                 (None, None) => {}
                 (Some(h), Some((t, prims))) => {
@@ -715,11 +917,9 @@ mod tests {
                     // decides at t itself).
                     for cut in [t, t.next_up(), t * (1.0 + 1e-6)] {
                         let short = Ray::new(origin, dir, cut);
-                        assert_eq!(
-                            scene.occluded(&short),
-                            exhaustive(&mesh, &short).is_some(),
-                            "ray {i} cut at {cut}"
-                        );
+                        let expect = exhaustive(&mesh, &short).is_some();
+                        assert_eq!(scene.occluded(&short), expect, "ray {i} cut at {cut}");
+                        assert_eq!(baseline.occluded(&short), expect, "ray {i} cut at {cut}");
                     }
                 }
                 (h, r) => panic!("ray {i}: BVH {h:?}, exhaustive {r:?}"),

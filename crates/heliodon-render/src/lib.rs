@@ -12,7 +12,7 @@
 //! - [`geometry`]: [`Ray`], [`Hit`], [`TriangleMesh`], [`Sphere`], [`Plane`],
 //!   [`Transform`], the watertight ray–triangle test (Woop et al. 2013) and robust ray
 //!   origins (Hanika 2021 shadow-terminator displacement, Wächter & Binder 2019 offset).
-//! - [`bvh`]: a binned-SAH bounding volume hierarchy collapsed to 4-wide nodes.
+//! - [`bvh`]: a binned-SAH bounding volume hierarchy collapsed to 8-wide nodes.
 //! - [`mesh_io`]: bounded OBJ and PLY readers.
 //! - [`integrator`]: the per-ray core (path tracing, lights, MIS), free of threads and
 //!   CPU-only types; [`film`]: pixel accumulation and layers; [`filter`]: pixel

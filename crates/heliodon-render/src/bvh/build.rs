@@ -22,7 +22,8 @@ const _: () = assert!(MAX_LEAF >= 2);
 /// binary node costs about a third of one. Measured on the bunnies of benches/rays.rs
 /// (callgrind, instructions and simulated cache misses per ray): 0.2–0.4 all give leaves of
 /// one packet and 4–5 % less work than 1.0, which kept leaves of two half-filled packets.
-/// (Tuned for the 4-wide tree; kept, not re-tuned, for the 8-wide one.)
+/// Tuned for the 4-wide tree and kept for the 8-wide one: 0.15 there gave 0.3 % fewer
+/// instructions (callgrind, the same bench) for 12 % more nodes.
 const TRAVERSAL_COST: f32 = 0.3;
 /// Below this, subtrees are built on the current thread.
 const PARALLEL_MIN: usize = 4096;

@@ -419,9 +419,10 @@ def own_table(args, rows, ref_m, hel_time):
     every row's MSE also holds (a) the reference's own noise, the same constant for every row,
     which pulls all ratios towards 1, and (b) for heliodon, wherever its converged image differs
     from Mitsuba's, that difference as a floor no sample count lowers. Seen (3x3-smoothed
-    difference of the 256-spp references): silhouette pixels of the bunny's ears up to 25 %
-    brighter, where heliodon's shading-normal handling keeps them from going dark (issue 13),
-    and on the HDRI scene horizontal streaks in the panorama seen directly, not explained yet.
+    difference of the 2048-spp references): silhouette pixels of the bunny up to 84 % brighter,
+    where heliodon's shading-normal handling keeps them from going dark (issue 13); the horizon
+    rows of the sun-and-sky scene; on the HDRI scene horizontal streaks and blocks in the
+    panorama seen directly, not explained yet.
     This table measures noise per second alone; how far the two converged images are apart is
     printed below it."""
     ref_h, var_h = heliodon_reference(args.work, args.ref_spp, args.heliodon)

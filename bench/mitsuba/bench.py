@@ -260,14 +260,30 @@ def write_exr(path, img):
     mi.Bitmap(img.astype(np.float32), pixel_format=mi.Bitmap.PixelFormat.RGB).write(path)
 
 
-def reference(work, ref_spp):
+def cache_key(work, tag):
+    """12 hex digits naming a cached reference of WORK/scene.toml (and the environment map it
+    reads) made as `tag` says."""
     desc = load_desc(work)
-    key = json.dumps(desc, sort_keys=True) + f"|{ref_spp}"
+    key = json.dumps(desc, sort_keys=True) + tag
     env_file = "sky.exr" if desc.get("sky", {}).get("model", "none") != "none" else "env.exr"
     with open(os.path.join(work, env_file), "rb") as f:
         env_hash = hashlib.sha256(f.read()).hexdigest()
-    h = hashlib.sha256((key + env_hash).encode()).hexdigest()[:12]
-    path = os.path.join(work, f"reference_{ref_spp}spp_{h}.exr")
+    return hashlib.sha256((key + env_hash).encode()).hexdigest()[:12]
+
+
+def reference_path(work, ref_spp):
+    """Where Mitsuba's reference of ref_spp samples for WORK/scene.toml is cached."""
+    return os.path.join(work, f"reference_{ref_spp}spp_{cache_key(work, f'|{ref_spp}')}.exr")
+
+
+def heliodon_reference_paths(work, ref_spp):
+    """Where the two halves of heliodon's own reference are cached."""
+    h = cache_key(work, f"|heliodon|{ref_spp}")
+    return [os.path.join(work, f"heliodon_reference_{ref_spp}spp_{h}_{k}.exr") for k in "ab"]
+
+
+def reference(work, ref_spp):
+    path = reference_path(work, ref_spp)
     if os.path.exists(path):
         print(f"reference: cached {os.path.basename(path)}")
         return read_exr(path)
@@ -284,13 +300,7 @@ def heliodon_reference(work, ref_spp, heliodon):
     Mitsuba reference (keyed by the scene and its environment map; the binary that made it is
     recorded beside it). Returns (their mean, the variance of that mean per value,
     mean((a - b)^2) / 4, which the self-convergence errors take out)."""
-    desc = load_desc(work)
-    key = json.dumps(desc, sort_keys=True) + f"|heliodon|{ref_spp}"
-    env_file = "sky.exr" if desc.get("sky", {}).get("model", "none") != "none" else "env.exr"
-    with open(os.path.join(work, env_file), "rb") as f:
-        env_hash = hashlib.sha256(f.read()).hexdigest()
-    h = hashlib.sha256((key + env_hash).encode()).hexdigest()[:12]
-    halves = [os.path.join(work, f"heliodon_reference_{ref_spp}spp_{h}_{k}.exr") for k in "ab"]
+    halves = heliodon_reference_paths(work, ref_spp)
     if all(os.path.exists(p) for p in halves):
         print(f"heliodon reference: cached {os.path.basename(halves[0])} and _b")
     else:
@@ -422,7 +432,8 @@ def own_table(args, rows, ref_m, hel_time):
     difference of the 2048-spp references): silhouette pixels of the bunny up to 84 % brighter,
     where heliodon's shading-normal handling keeps them from going dark (issue 13); the horizon
     rows of the sun-and-sky scene; on the HDRI scene horizontal streaks and blocks in the
-    panorama seen directly, not explained yet.
+    panorama seen directly, where Mitsuba's image is the one that departs from an independent
+    look-up of the map (panorama_check.py).
     This table measures noise per second alone; how far the two converged images are apart is
     printed below it."""
     ref_h, var_h = heliodon_reference(args.work, args.ref_spp, args.heliodon)

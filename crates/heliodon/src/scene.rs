@@ -118,7 +118,7 @@ pub struct Lights(FrameLights);
 type LightsKey = Option<DateTime<FixedOffset>>;
 
 /// The full lights a [`Scene`]'s render scene holds: whose they are, and where their sun is.
-#[derive(Clone, Copy, PartialEq)]
+#[derive(Clone, Copy)]
 struct HeldLights {
     key: LightsKey,
     /// [`FrameLights::sun_direction`], scene frame.
@@ -595,7 +595,6 @@ pub(crate) fn extension(path: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// toml's multi-line error as one line (its first), with the caret line dropped.
 /// The [`LightsKey`] of a frame at `time` ([`FrameInfo::time`]).
 fn lights_key(desc: &SceneDescription, time: Option<DateTime<FixedOffset>>) -> LightsKey {
     if desc.environment.is_some() {
@@ -605,6 +604,7 @@ fn lights_key(desc: &SceneDescription, time: Option<DateTime<FixedOffset>>) -> L
     }
 }
 
+/// toml's multi-line error as one line (its first), with the caret line dropped.
 fn one_line(message: &str) -> String {
     let mut lines = message.lines().filter(|l| !l.trim().is_empty());
     let first = lines.next().unwrap_or("invalid TOML").trim().to_string();

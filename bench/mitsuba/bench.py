@@ -396,13 +396,10 @@ def report(args):
                                 "seconds": secs, "first": first, "rmse": rmse, "rel_rmse": rel,
                                 "mean_vs_ref": mean, "efficiency": eff,
                                 "heliodon_over_this": eff_h / eff})
+    if args.heliodon:
+        summary["own_reference"] = own_table(args, rows, ref, hel_time)
     with open(os.path.join(work, f"summary_{args.label}.json"), "w") as f:
         json.dump(summary, f, indent=1)
-    if args.heliodon:
-        own = own_table(args, rows, ref, hel_time)
-        summary["own_reference"] = own
-        with open(os.path.join(work, f"summary_{args.label}.json"), "w") as f:
-            json.dump(summary, f, indent=1)
     img_h, img_m = rows[0][5], rows[1][5]
     mean_diff = img_h.mean() / img_m.mean() - 1.0
     best = max(rows[1:], key=lambda r: 1.0 / (errors(r[5], ref)[1] ** 2 * r[3]))

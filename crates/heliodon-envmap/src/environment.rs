@@ -465,6 +465,92 @@ impl EnvironmentMap {
     }
 }
 
+/// Gauss–Legendre nodes on `[-1, 1]` and weights, 4 points (exact for polynomials up to
+/// degree 7; Abramowitz & Stegun 1964, Table 25.4).
+const GAUSS_LEGENDRE_4: [(f64, f64); 4] = [
+    (-0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
+    (-0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
+    (0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
+    (0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
+];
+
+/// `∫ₐᵇ f(x) dx` by 4-point Gauss–Legendre quadrature.
+pub fn gauss_legendre_4(a: f64, b: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+    GAUSS_LEGENDRE_4
+        .iter()
+        .map(|&(x, w)| w * f(mid + half * x))
+        .sum::<f64>()
+        * half
+}
+
+impl EnvironmentMap {
+    /// The irradiance that the map's radiance ([`Self::radiance_f32`], the bilinear filter)
+    /// from polar angles `theta0 ≤ θ < theta1` (rad, from the zenith) puts on an upward
+    /// plane, `∫ L(ω) max(cos θ, 0) dω`, RGB, W·m⁻²; `None` for projections other than
+    /// latlong. It is exact up to rounding: over a latlong row the filter's periodic
+    /// piecewise-linear interpolant integrates to the mean of the row's pixels, so the
+    /// integral is `2π² ∫ M(v) cos θ sin θ dv` with `M` the filter's blend of row means in
+    /// `v = θ / π`, linear between node rows (clamped at the poles and at a horizon edge),
+    /// taken per lattice segment by Gauss–Legendre quadrature (smooth there: error below
+    /// 10⁻¹² relative). Used as a control variate's known integral: the light a surface
+    /// facing up would receive unoccluded.
+    pub fn upward_irradiance(&self, theta0: f64, theta1: f64) -> Option<[f64; 3]> {
+        if self.kind != ProjectionKind::LatLong || !self.all_inside {
+            return None;
+        }
+        let (w, h) = (self.image.width() as usize, self.image.height() as usize);
+        let data = self.image.data();
+        let row_means: Vec<[f64; 3]> = (0..h)
+            .map(|y| {
+                let row = &data[y * w * RGB_CHANNELS..(y + 1) * w * RGB_CHANNELS];
+                let mut m = [0.0f64; 3];
+                for px in row.chunks_exact(RGB_CHANNELS) {
+                    for (m, &c) in m.iter_mut().zip(px) {
+                        *m += f64::from(c);
+                    }
+                }
+                m.map(|m| m / w as f64 * f64::from(self.scale))
+            })
+            .collect();
+        let hf = h as f64;
+        let (v0, v1) = (
+            (theta0 / std::f64::consts::PI).clamp(0.0, 0.5),
+            (theta1 / std::f64::consts::PI).clamp(0.0, 0.5),
+        );
+        // The filter's row coordinate at `v` (bilinear_taps): clamped to the rows of `v`'s
+        // side of a horizon edge, or to all rows.
+        let last = if self.horizon_edge { h / 2 - 1 } else { h - 1 };
+        let blend = |v: f64, c: usize| -> f64 {
+            let fy = (v * hf - 0.5).clamp(0.0, last as f64);
+            let y0 = (fy as usize).min(last);
+            let y1 = (y0 + 1).min(h - 1);
+            let t = fy - y0 as f64;
+            (1.0 - t) * row_means[y0][c] + t * row_means[y1][c]
+        };
+        // Cut [v0, v1] at the node rows, where the blend has kinks.
+        let mut cuts = vec![v0];
+        for k in 0..h {
+            let node = (k as f64 + 0.5) / hf;
+            if node > v0 && node < v1 {
+                cuts.push(node);
+            }
+        }
+        cuts.push(v1);
+        let two_pi_sq = 2.0 * std::f64::consts::PI * std::f64::consts::PI;
+        let mut e = [0.0f64; 3];
+        for pair in cuts.windows(2) {
+            for (c, e) in e.iter_mut().enumerate() {
+                *e += gauss_legendre_4(pair[0], pair[1], |v| {
+                    let theta = std::f64::consts::PI * v;
+                    blend(v, c) * theta.cos() * theta.sin()
+                });
+            }
+        }
+        Some(e.map(|e| e * two_pi_sq))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     /// `floor_f32` is `f32::floor` on integers, halves, both signs, tiny and large values
@@ -533,6 +619,70 @@ mod tests {
         let odd = EnvironmentMap::new(RgbImage::new(30, 15), ProjectionKind::LatLong).unwrap();
         assert!(odd.0.with_horizon_edge().is_err());
     }
+    /// The upward irradiance of a map is its radiance integrated against `max(cos θ, 0)`:
+    /// `π L` for a constant map (Lambert), and for an uneven map with and without a horizon
+    /// edge, scaled and rotated, the same as a brute-force midpoint sum of
+    /// `radiance_f32 · cos θ` over a grid 64 times finer than the map (which converges as
+    /// the square of the cell size, to about 3 × 10⁻⁶ here); a band of polar angles is the
+    /// difference of two upper caps.
+    #[test]
+    fn upward_irradiance_integrates_the_filtered_radiance() {
+        let mut flat = RgbImage::new(32, 16);
+        for y in 0..16 {
+            for x in 0..32 {
+                flat.set(x, y, [2.0, 1.0, 0.5]);
+            }
+        }
+        let (map, _) = EnvironmentMap::new(flat, ProjectionKind::LatLong).unwrap();
+        let e = map.upward_irradiance(0.0, FRAC_PI_2).unwrap();
+        for (e, l) in e.iter().zip([2.0, 1.0, 0.5]) {
+            assert!((e / (std::f64::consts::PI * l) - 1.0).abs() < 1e-12, "{e}");
+        }
+        let uneven = bake(&LatLong, 24, 12, |d| {
+            let sun = (d.dot(DVec3::new(0.3, 0.5, -0.8).normalize()) * 20.0 - 19.0).exp();
+            [
+                (1.0 + d.x) as f32 + sun as f32,
+                (1.5 + d.y * d.z) as f32,
+                (0.2 + d.z * d.z) as f32,
+            ]
+        });
+        let (plain, _) = EnvironmentMap::new(uneven, ProjectionKind::LatLong).unwrap();
+        let plain = plain.with_scale(1.7).unwrap().with_rotation(0.4).unwrap();
+        for map in [plain.clone(), plain.with_horizon_edge().unwrap()] {
+            let (n_theta, n_phi) = (64 * 6, 64 * 24);
+            let mut brute = [0.0f64; 3];
+            for i in 0..n_theta {
+                let theta = FRAC_PI_2 * (i as f64 + 0.5) / n_theta as f64;
+                for j in 0..n_phi {
+                    let phi = std::f64::consts::TAU * (j as f64 + 0.5) / n_phi as f64;
+                    let d = DVec3::new(
+                        theta.sin() * phi.cos(),
+                        theta.cos(),
+                        theta.sin() * phi.sin(),
+                    );
+                    let l = map.radiance_f32(d.as_vec3a());
+                    let d_omega = theta.sin()
+                        * (FRAC_PI_2 / n_theta as f64)
+                        * (std::f64::consts::TAU / n_phi as f64);
+                    for (b, l) in brute.iter_mut().zip(l) {
+                        *b += f64::from(l) * theta.cos() * d_omega;
+                    }
+                }
+            }
+            let exact = map.upward_irradiance(0.0, FRAC_PI_2).unwrap();
+            for (e, b) in exact.iter().zip(brute) {
+                assert!((e / b - 1.0).abs() < 2e-5, "{exact:?} vs {brute:?}");
+            }
+            let cap = map.upward_irradiance(0.0, 1.2).unwrap();
+            let band = map.upward_irradiance(1.2, FRAC_PI_2).unwrap();
+            for c in 0..3 {
+                assert!((cap[c] + band[c] - exact[c]).abs() < 1e-9 * exact[c], "{c}");
+            }
+        }
+        let (probe, _) = EnvironmentMap::new(RgbImage::new(8, 8), ProjectionKind::Angular).unwrap();
+        assert!(probe.upward_irradiance(0.0, FRAC_PI_2).is_none());
+    }
+
     use std::f64::consts::FRAC_PI_2;
 
     /// Negative and non-finite samples are zeroed and counted; bad sizes are refused.

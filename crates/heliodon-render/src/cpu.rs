@@ -92,13 +92,20 @@ fn render_pixels(
             let mut discarded = 0u64;
             for x in 0..w {
                 let pixel = pixel_index(settings, x, y);
+                let visibility = probe_pixel(scene, settings, [x, y], pixel);
                 let mut sums = PixelSums::default();
                 let mut n = 0u32;
                 while n < spp {
                     let end = (n + batch).min(spp);
                     for sample in n..end {
-                        let (seen, first, weight) =
-                            pixel_sample(scene, settings, &filter, [x, y], pixel, sample);
+                        let (seen, first, weight) = pixel_sample(
+                            scene,
+                            settings,
+                            &filter,
+                            [x, y],
+                            (pixel, visibility),
+                            sample,
+                        );
                         if !sums.add(seen, first, weight) {
                             discarded += 1;
                         }
@@ -139,8 +146,24 @@ fn pixel_index(settings: &RenderSettings, x: u32, y: u32) -> u64 {
     u64::from(y) * u64::from(settings.width.max(1)) + u64::from(x)
 }
 
-/// Sample `sample` of pixel `[x, y]` (index `pixel`): what it saw, its first hit and its
-/// reconstruction filter's weight. Its random stream depends on the seed, the pixel and
+/// The visibility probe of pixel `[x, y]` (index `pixel`) through its centre
+/// ([`RenderScene::probe_visibility`]), the same in a batch render and in every progressive
+/// pass.
+fn probe_pixel(
+    scene: &RenderScene,
+    settings: &RenderSettings,
+    [x, y]: [u32; 2],
+    pixel: u64,
+) -> f32 {
+    let (w, h) = (settings.width.max(1), settings.height.max(1));
+    let dir = scene
+        .camera
+        .direction((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
+    scene.probe_visibility(&Ray::infinite(scene.camera.origin(), dir), settings, pixel)
+}
+
+/// Sample `sample` of pixel `[x, y]` (index `pixel`, probed `visibility`): what it saw, its
+/// first hit and its reconstruction filter's weight. Its random stream depends on the seed, the pixel and
 /// the sample's index only, not on how many samples the pixel takes
 /// ([`Rng::for_pixel_sample`]), so sample `k` is the same in a batch render and in the
 /// `k`-th progressive pass.
@@ -150,7 +173,7 @@ fn pixel_sample(
     settings: &RenderSettings,
     filter: &FilterSampler,
     [x, y]: [u32; 2],
-    pixel: u64,
+    (pixel, visibility): (u64, f32),
     sample: u32,
 ) -> (CameraSample, Option<FirstHit>, f32) {
     let (w, h) = (settings.width.max(1), settings.height.max(1));
@@ -162,6 +185,7 @@ fn pixel_sample(
     );
     let ray = Ray::infinite(scene.camera.origin(), dir);
     let mut sampler = PathSampler::new(rng);
+    sampler.visibility = visibility;
     let (seen, first) = scene.camera_sample(ray, &mut sampler, settings);
     (seen, first, weight)
 }
@@ -175,6 +199,8 @@ fn pixel_sample(
 pub struct ProgressiveFilm {
     settings: RenderSettings,
     sums: Vec<RadianceSums>,
+    /// Each pixel's visibility probe, taken in the first pass.
+    visibility: Vec<f32>,
     samples: u32,
     discarded_samples: u64,
 }
@@ -190,6 +216,7 @@ impl ProgressiveFilm {
         Self {
             settings,
             sums: vec![RadianceSums::default(); pixels],
+            visibility: vec![0.0; pixels],
             samples: 0,
             discarded_samples: 0,
         }
@@ -230,18 +257,28 @@ impl ProgressiveFilm {
         let discarded = AtomicU64::new(0);
         self.sums
             .par_chunks_mut(width)
+            .zip(self.visibility.par_chunks_mut(width))
             .enumerate()
-            .for_each(|(y, row)| {
+            .for_each(|(y, (row, visibility))| {
                 if stopped.load(Ordering::Relaxed) || stop() {
                     stopped.store(true, Ordering::Relaxed);
                     return;
                 }
                 let y = y as u32;
                 let mut lost = 0;
-                for (x, sums) in (0..).zip(row.iter_mut()) {
+                for ((x, sums), visibility) in (0..).zip(row.iter_mut()).zip(visibility) {
                     let pixel = pixel_index(&settings, x, y);
-                    let (seen, _, weight) =
-                        pixel_sample(scene, &settings, &filter, [x, y], pixel, sample);
+                    if sample == 0 {
+                        *visibility = probe_pixel(scene, &settings, [x, y], pixel);
+                    }
+                    let (seen, _, weight) = pixel_sample(
+                        scene,
+                        &settings,
+                        &filter,
+                        [x, y],
+                        (pixel, *visibility),
+                        sample,
+                    );
                     if sums.add(seen, weight).is_none() {
                         lost += 1;
                     }

@@ -43,6 +43,11 @@ use crate::rng::{Dimension, Rng, SampleUse};
 use crate::sampling::{power_heuristic, Frame};
 use crate::SceneGeometry;
 
+/// Shadow rays of a pixel's visibility probe ([`RenderScene::probe_visibility`]).
+const VISIBILITY_PROBES: u32 = 4;
+/// Mixed into the seed of the visibility probes' stream, which no sample uses.
+const PROBE_SEED: u64 = 0x7669_7369_6269_6c65;
+
 /// How holdout surfaces are shaded (module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum HoldoutMode {
@@ -146,6 +151,11 @@ struct Previous {
     /// Whether the vertex drew its environment sample from the upper-hemisphere table
     /// ([`EnvironmentLight::start_sample`]), so that escaped rays weigh against that one.
     upper_env: bool,
+    /// The share `c` of the environment that the vertex's control variate takes off the
+    /// light along its BSDF sample ([`RenderScene::control_variate`]; 0 without one): an
+    /// escaped ray adds `1 − c` of its MIS-weighted environment light, a ray that hits
+    /// something subtracts `c` of it.
+    env_control: f32,
     /// Where the local lights were sampled from at the vertex (its shadow-ray origin), m,
     /// for the MIS weight of a ray that hits an emissive shape.
     point: Vec3A,
@@ -170,6 +180,8 @@ struct DrawnLights {
     local: Option<LightSample>,
     /// The lecture estimator's environment sum, already traced.
     lecture: Option<Vec3A>,
+    /// The control variate's `α` at the vertex (0: none; [`RenderScene::control_variate`]).
+    env_alpha: f32,
 }
 
 /// A surface interaction prepared for shading.
@@ -251,8 +263,13 @@ impl RenderScene {
                     EnvironmentEstimator::Lecture { .. }
                 )
             {
-                let (le, pdf) = env.eval_pdf(dir, prev.upper_env);
-                l += le * power_heuristic(prev.pdf, pdf);
+                // Under a control variate the vertex keeps `1 − c` of this light (none, and
+                // no lookup, on a level surface whose visibility probe saw all of the sky).
+                let keep = 1.0 - prev.env_control;
+                if keep != 0.0 {
+                    let (le, pdf) = env.eval_pdf(dir, prev.upper_env);
+                    l += le * (power_heuristic(prev.pdf, pdf) * keep);
+                }
             }
             // Otherwise the light samples alone count the environment (weight 0 here).
         }
@@ -285,6 +302,7 @@ impl RenderScene {
         sampler: &mut PathSampler,
         settings: &RenderSettings,
         upper: bool,
+        env_alpha: f32,
     ) -> DrawnLights {
         let mut drawn = DrawnLights {
             sun: self
@@ -294,13 +312,16 @@ impl RenderScene {
             environment: None,
             local: self.sample_local_light(s.shadow_origin, sampler),
             lecture: None,
+            env_alpha,
         };
         if let Some(env) = &self.environment {
             match settings.environment_estimator {
                 EnvironmentEstimator::ImportanceSampled => {
                     // An opaque surface receives nothing from below its geometric normal
                     // (`light_sample_contribution`): skip those samples' radiance lookup.
-                    let above = (!s.material.transmits()).then_some(s.ng);
+                    // Under the control variate a sample below a tilted facet still
+                    // carries the level surface's term (`controlled_light_sample`).
+                    let above = (!s.material.transmits() && env_alpha == 0.0).then_some(s.ng);
                     let bits = sampler.get_2d_bits(SampleUse::Environment);
                     drawn.environment = env.finish_sample(env.start_sample(bits, upper), above);
                 }
@@ -346,6 +367,104 @@ impl RenderScene {
                 .is_some_and(EnvironmentLight::has_upper_table)
     }
 
+    /// The control variate's `α` for the environment light at `s` with the pixel's probed
+    /// `visibility` (0: none). At a diffuse surface facing up, the environment's light
+    /// samples come from the upper table, whose density is `∝ L max(d_y, 0)`, nearly the
+    /// integrand `f cos L V`; what noise remains there is the colour of `L` against its
+    /// luminance and the visibility `V`. A control variate (Veach 1997, *Robust Monte Carlo
+    /// Methods for Light Transport Simulation*, §2.5.3; for visibility, Clarberg &
+    /// Akenine-Möller 2008, "Exploiting Visibility Correlation in Direct Illumination", CGF
+    /// 27(4)) adds `α ∫ g L`, the light an unoccluded level surface receives (`g = ρ/π
+    /// max(d_y, 0)`, integral [`EnvironmentLight::upward_irradiance`]), and estimates only
+    /// `∫ (f cos V − α g) L` with both strategies and MIS, so where the sky is unblocked the
+    /// estimate is exact. It is unbiased for any `α` chosen independently of the vertex's
+    /// light and BSDF samples; the variance of the blocked part is least for `α` near the
+    /// visibility, so `α` is the pixel's probed visibility ([`RenderScene::probe_visibility`]),
+    /// which keeps the noise of an interior (a floor under a roof: `α ≈ 0`) as it was. Only
+    /// at the camera ray's hit, where the probe looked.
+    fn control_variate(
+        &self,
+        s: &Shading,
+        settings: &RenderSettings,
+        upper: bool,
+        visibility: f32,
+    ) -> f32 {
+        if visibility > 0.0 && self.controllable(s, settings, upper) {
+            visibility
+        } else {
+            0.0
+        }
+    }
+
+    /// Whether the control variate applies at `s`: a diffuse surface facing up
+    /// ([`Self::faces_up`]), seen from above, importance-sampled environment light whose
+    /// upward irradiance is known.
+    fn controllable(&self, s: &Shading, settings: &RenderSettings, upper: bool) -> bool {
+        upper
+            && matches!(s.material, Material::Diffuse(_))
+            && s.wo_local.z > 0.0
+            && matches!(
+                settings.environment_estimator,
+                EnvironmentEstimator::ImportanceSampled
+            )
+            && self
+                .environment
+                .as_ref()
+                .is_some_and(|e| e.upward_irradiance().is_some())
+    }
+
+    /// `∫ g L dω = ρ/π E_up`: the environment light an unoccluded level diffuse surface
+    /// reflects at `s`, W·m⁻²·sr⁻¹ (zero where the control variate does not apply).
+    fn upward_light(&self, s: &Shading) -> Vec3A {
+        match (
+            s.material,
+            self.environment
+                .as_ref()
+                .and_then(EnvironmentLight::upward_irradiance),
+        ) {
+            (Material::Diffuse(d), Some(e)) => d.reflectance * std::f32::consts::FRAC_1_PI * e,
+            _ => Vec3A::ZERO,
+        }
+    }
+
+    /// The fraction of the environment's light that reaches the first surface the camera ray
+    /// `ray` hits (the pixel centre's), from [`VISIBILITY_PROBES`] shadow rays along samples
+    /// of the upper table drawn from a stream of their own (`seed`, `pixel`), so that it
+    /// does not depend on any sample of the pixel: the control variate's `α`
+    /// ([`Self::control_variate`]). 0 where the control variate does not apply.
+    pub(crate) fn probe_visibility(&self, ray: &Ray, settings: &RenderSettings, pixel: u64) -> f32 {
+        let Some(env) = &self.environment else {
+            return 0.0;
+        };
+        let Some(hit) = self.geometry.intersect(ray) else {
+            return 0.0;
+        };
+        if self.holdout[hit.shape as usize] {
+            return 0.0;
+        }
+        let s = self.shade(&hit, ray.dir, settings);
+        if !self.controllable(&s, settings, self.faces_up(&s, settings)) {
+            return 0.0;
+        }
+        let mut rng = Rng::for_sample(settings.seed ^ PROBE_SEED, pixel, u64::MAX);
+        let (mut seen, mut drawn) = (0u32, 0u32);
+        for _ in 0..VISIBILITY_PROBES {
+            let draw = env.start_sample(rng.next_2d_bits(), true);
+            let Some(ls) = env.finish_sample(draw, Some(s.ng)) else {
+                continue;
+            };
+            drawn += 1;
+            if !self.geometry.occluded(&shadow_ray(s.shadow_origin, &ls)) {
+                seen += 1;
+            }
+        }
+        if drawn == 0 {
+            0.0
+        } else {
+            seen as f32 / drawn as f32
+        }
+    }
+
     /// The light samples' contributions (shadow rays, BSDF, MIS): sun, then environment.
     fn finish_direct(&self, s: &Shading, drawn: &DrawnLights, settings: &RenderSettings) -> Vec3A {
         let mut l = Vec3A::ZERO;
@@ -353,7 +472,11 @@ impl RenderScene {
             l += self.light_sample_contribution(s, ls, settings);
         }
         if let Some(ls) = &drawn.environment {
-            l += self.light_sample_contribution(s, ls, settings);
+            l += if drawn.env_alpha > 0.0 {
+                self.controlled_light_sample(s, ls, drawn.env_alpha)
+            } else {
+                self.light_sample_contribution(s, ls, settings)
+            };
         }
         if let Some(ls) = &drawn.local {
             l += self.light_sample_contribution(s, ls, settings);
@@ -362,6 +485,34 @@ impl RenderScene {
             l += lecture;
         }
         l
+    }
+
+    /// The environment light sample's term under the control variate with `alpha`
+    /// ([`RenderScene::control_variate`]): `(f cos V − α g) L w / p`, MIS-weighted, where `g =
+    /// ρ/π max(d_y, 0)` is the unoccluded upward surface whose integral the vertex added.
+    fn controlled_light_sample(&self, s: &Shading, ls: &LightSample, alpha: f32) -> Vec3A {
+        let (wi, radiance, pdf) = (ls.wi, ls.radiance, ls.pdf);
+        let Material::Diffuse(diffuse) = s.material else {
+            return Vec3A::ZERO;
+        };
+        if pdf <= 0.0 || radiance == Vec3A::ZERO {
+            return Vec3A::ZERO;
+        }
+        let wi_local = s.frame.to_local(wi);
+        let g = diffuse.reflectance * (std::f32::consts::FRAC_1_PI * wi.y.max(0.0));
+        // `f cos V`, zero below the facet (no displacement at these vertices: `faces_up`).
+        let f = if wi.dot(s.ng) > 0.0 {
+            s.material.eval(s.wo_local, wi_local)
+        } else {
+            Vec3A::ZERO
+        };
+        let seen = f != Vec3A::ZERO && !self.geometry.occluded(&shadow_ray(s.shadow_origin, ls));
+        let term = if seen { f - alpha * g } else { -alpha * g };
+        if term == Vec3A::ZERO {
+            return Vec3A::ZERO;
+        }
+        let w = power_heuristic(ls.mis_pdf, s.material.pdf(s.wo_local, wi_local));
+        term * radiance * (w / pdf)
     }
 
     /// `f cos L / pdf` for one light sample, MIS-weighted (with its `mis_pdf`), zero when
@@ -458,6 +609,14 @@ impl RenderScene {
                 break;
             };
             is_camera = false;
+            if prev.env_control != 0.0 {
+                // The control variate's share of the light this BSDF sample's direction would
+                // have brought unoccluded (`escaped` keeps the rest when it escapes).
+                if let Some(env) = &self.environment {
+                    let (le, pdf) = env.eval_pdf(ray.dir, prev.upper_env);
+                    l -= beta * le * (power_heuristic(prev.pdf, pdf) * prev.env_control);
+                }
+            }
             if let Some((i, light)) = self.lights.emitter(hit.shape) {
                 let le = light.emitted(hit.geometric_normal, -ray.dir);
                 if le != Vec3A::ZERO {
@@ -482,9 +641,17 @@ impl RenderScene {
             // rays, which do (each draw from its own named dimension).
             let s = self.shade(&hit, ray.dir, settings);
             let upper = self.faces_up(&s, settings);
+            let env_alpha = if camera && depth == 0 {
+                self.control_variate(&s, settings, upper, sampler.visibility)
+            } else {
+                0.0
+            };
             sampler.bounce = depth;
-            let drawn =
-                (!s.material.is_delta()).then(|| self.draw_direct(&s, sampler, settings, upper));
+            let drawn = (!s.material.is_delta())
+                .then(|| self.draw_direct(&s, sampler, settings, upper, env_alpha));
+            if env_alpha > 0.0 {
+                l += beta * env_alpha * self.upward_light(&s);
+            }
             let u = sampler.get_2d(SampleUse::Bsdf);
             let u_lobe = if s.material.samples_lobe() {
                 sampler.get_1d(SampleUse::BsdfLobe)
@@ -500,7 +667,21 @@ impl RenderScene {
             };
             let wi = s.frame.to_world(bs.wi);
             let reflecting = wi.dot(s.ng) > 0.0;
+            // The control variate's `g / (f cos)` along the BSDF sample: `α d_y⁺ / cos θ_n`.
+            let env_control = if env_alpha > 0.0 && bs.wi.z > 0.0 {
+                env_alpha * wi.y.max(0.0) / bs.wi.z
+            } else {
+                0.0
+            };
             if !s.material.transmits() && !reflecting {
+                if env_control != 0.0 {
+                    // The path ends below the facet; its BSDF sample still takes the control
+                    // variate's share off (the ray cannot continue to do it).
+                    if let Some(env) = &self.environment {
+                        let (le, pdf) = env.eval_pdf(wi, upper);
+                        l -= beta * bs.weight * le * (power_heuristic(bs.pdf, pdf) * env_control);
+                    }
+                }
                 break;
             }
             beta *= bs.weight;
@@ -508,6 +689,7 @@ impl RenderScene {
                 pdf: bs.pdf,
                 delta: bs.delta,
                 upper_env: upper,
+                env_control,
                 point: s.shadow_origin,
             };
             depth += 1;
@@ -552,6 +734,7 @@ impl RenderScene {
             pdf: bsdf_pdf,
             delta: false,
             upper_env: false,
+            env_control: 0.0,
             point: Vec3A::ZERO,
         };
         self.escaped(dir, prev, settings, false)
@@ -632,6 +815,7 @@ impl RenderScene {
                             pdf: bs.pdf,
                             delta: bs.delta,
                             upper_env: false,
+                            env_control: 0.0,
                             point: s.shadow_origin,
                         };
                         let start = PathStart {
@@ -741,6 +925,7 @@ impl RenderScene {
             pdf: 0.0,
             delta: true,
             upper_env: false,
+            env_control: 0.0,
             point: ray.origin,
         };
         match hit {
@@ -793,12 +978,19 @@ pub(crate) struct PathSampler {
     pub rng: Rng,
     /// The current bounce (0: the surface the camera ray hit).
     pub bounce: u32,
+    /// The pixel's probed visibility of the environment ([`RenderScene::probe_visibility`];
+    /// 0: no control variate).
+    pub visibility: f32,
 }
 
 impl PathSampler {
     /// A path's sampler at bounce 0.
     pub(crate) fn new(rng: Rng) -> Self {
-        Self { rng, bounce: 0 }
+        Self {
+            rng,
+            bounce: 0,
+            visibility: 0.0,
+        }
     }
 
     fn get_1d(&mut self, use_: SampleUse) -> f32 {

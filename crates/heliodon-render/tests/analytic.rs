@@ -700,10 +700,9 @@ fn the_film_writes_albedo_normal_and_depth_layers() {
 /// error) takes noise out and adds little error: on a sunlit sphere and plane at 4 spp,
 /// 48 × 48, the RMS difference of two seeds (the noise, measured as the issue asks) falls
 /// 2.0× (0.043 → 0.022; the test asks 1.8×), and the error against a 256-spp reference
-/// falls by 38 % (0.032 → 0.020; the test asks 15 %); on an 8 × 8 plane under a uniform
-/// sky (exactly ρL everywhere) the mean stays within 0.2 % (0.16 %) and the error halves
-/// at least (0.0104 from 0.0208: 4 samples a pixel give a rough error layer, so this is
-/// the case the variance-guided weight smooths least).
+/// falls by 38 % (0.032 → 0.020; the test asks 15 %); an 8 × 8 plane under a uniform sky
+/// renders exactly ρL everywhere at 4 spp (the control variate at level surfaces,
+/// `integrator`), and the denoiser leaves that frame as it is.
 #[test]
 fn the_denoiser_removes_noise_without_adding_error() {
     use heliodon_render::denoise::{denoise, DenoiseOptions};
@@ -783,16 +782,12 @@ fn the_denoiser_removes_noise_without_adding_error() {
             exact.set(x, y, [0.5; 3]);
         }
     }
-    let mean_of = |img: &RgbImage| img.pixels().map(|p| f64::from(p[1])).sum::<f64>() / 64.0;
-    eprintln!(
-        "MEAN {} {} rms {} {}",
-        mean_of(&d),
-        mean_of(&out.image),
-        rms(&d, &exact),
+    assert!(
+        rms(&out.image, &exact) < 1e-6,
+        "{}",
         rms(&out.image, &exact)
     );
-    assert!((mean_of(&d) / mean_of(&out.image) - 1.0).abs() < 2e-3);
-    assert!(rms(&d, &exact) < 0.5 * rms(&out.image, &exact));
+    assert!(rms(&d, &exact) < 1e-6, "{}", rms(&d, &exact));
 }
 
 /// Adaptive sampling spends samples where the noise is: on the sunlit sphere and plane
@@ -1087,4 +1082,160 @@ fn a_lamp_lights_a_lecture_mode_holdout() {
     let want = f64::from(sky + rho * intensity / std::f32::consts::PI);
     let m = mean(&out);
     assert!((m[1] / want - 1.0).abs() < 2e-3, "{m:?} vs {want}");
+}
+
+/// An uneven, colourful latlong sky with a bright spot (a sun in the map), light above and
+/// below the horizon.
+fn colourful_sky() -> EnvironmentLight {
+    let image = heliodon_envmap::bake(&heliodon_envmap::projection::LatLong, 64, 32, |d| {
+        let spot = (d.dot(glam::DVec3::new(0.4, 0.6, -0.7).normalize()) * 40.0 - 39.0).exp();
+        [
+            (0.4 + 0.3 * d.x + 20.0 * spot) as f32,
+            (0.6 + 0.2 * d.y * d.z + 15.0 * spot) as f32,
+            (1.0 - 0.5 * d.y.abs() + 5.0 * spot) as f32,
+        ]
+    });
+    let (map, _) = EnvironmentMap::new(image, ProjectionKind::LatLong).unwrap();
+    EnvironmentLight::new(EnvironmentSampler::new(map))
+}
+
+/// A level diffuse plane under an unoccluded sky is exact at one sample a pixel: the
+/// control variate adds the light an unoccluded level surface receives, `ρ/π E_up`, and
+/// the light and BSDF samples estimate only the blocked part, which is zero. Two seeds give
+/// the same image, and every pixel is `ρ/π ∫ L max(d_y, 0) dω` summed here by the midpoint
+/// rule over the map's own (bilinearly filtered) radiance, 16 × finer than its pixels.
+#[test]
+fn a_level_plane_under_an_open_sky_is_exact_at_one_sample() {
+    let scene = RenderScene {
+        geometry: SceneGeometry::new(vec![ground(1000.0)]).unwrap(),
+        materials: vec![diffuse(0.5)],
+        holdout: vec![false],
+        camera: top_camera(),
+        environment: Some(colourful_sky()),
+        background: None,
+        sun: None,
+        lights: LocalLights::default(),
+    };
+    let env = scene.environment.as_ref().unwrap();
+    let (n_theta, n_phi) = (16 * 16, 16 * 64);
+    let mut e = [0.0f64; 3];
+    for i in 0..n_theta {
+        let theta = std::f64::consts::FRAC_PI_2 * (i as f64 + 0.5) / n_theta as f64;
+        for j in 0..n_phi {
+            let phi = std::f64::consts::TAU * (j as f64 + 0.5) / n_phi as f64;
+            let d = Vec3A::new(
+                (theta.sin() * phi.cos()) as f32,
+                theta.cos() as f32,
+                (theta.sin() * phi.sin()) as f32,
+            );
+            let l = env.eval(d);
+            let d_omega = theta.sin()
+                * (std::f64::consts::FRAC_PI_2 / n_theta as f64)
+                * (std::f64::consts::TAU / n_phi as f64);
+            for c in 0..3 {
+                e[c] += f64::from(l[c]) * theta.cos() * d_omega;
+            }
+        }
+    }
+    let a = render(&scene, &settings(1), &|_| {});
+    let b = render(
+        &scene,
+        &RenderSettings {
+            seed: 2,
+            ..settings(1)
+        },
+        &|_| {},
+    );
+    assert!(a.image.data() == b.image.data(), "two seeds differ");
+    for p in a.image.pixels() {
+        for c in 0..3 {
+            let want = 0.5 / std::f64::consts::PI * e[c];
+            assert!(
+                (f64::from(p[c]) / want - 1.0).abs() < 2e-4,
+                "{c}: {} vs {want}",
+                p[c]
+            );
+        }
+    }
+}
+
+/// The control variate leaves the mean alone where the sky is partly blocked. A black
+/// sphere (radius r, centre c) hangs over a diffuse plane under a uniform sky L: at a point
+/// p of the plane it hides the cosine-weighted solid angle `π (r/d)² cos β` (the view factor
+/// of a sphere wholly above the horizon; d = |c − p|, β its angle from the zenith), so the
+/// plane shows `ρ L (1 − (r/d)² cos β)`, which every pixel must match at the point its
+/// centre sees (the shadow spans 0–11 % of the light across the view), and their mean the
+/// analytic mean within 0.1 % (it is 10⁻⁵ off at 256 spp). The same scene
+/// under the colourful sky must keep the mean of the render without MIS (light samples
+/// only, no control variate).
+#[test]
+fn the_control_variate_keeps_the_mean_under_a_partly_blocked_sky() {
+    let (centre, r, rho) = (Vec3A::new(0.0, 1.5, 0.0), 0.5f32, 0.5f64);
+    let camera = Camera::look_at(
+        Vec3A::new(0.0, 0.8, 3.0),
+        Vec3A::new(0.0, 0.0, 0.3),
+        Vec3A::Y,
+        30.0,
+        1.0,
+    )
+    .unwrap();
+    let make = |environment| RenderScene {
+        geometry: SceneGeometry::new(vec![
+            ground(200.0),
+            Shape::Sphere(Sphere::new(centre, r).unwrap()),
+        ])
+        .unwrap(),
+        materials: vec![diffuse(rho as f32), diffuse(0.0)],
+        holdout: vec![false, false],
+        camera,
+        environment: Some(environment),
+        background: None,
+        sun: None,
+        lights: LocalLights::default(),
+    };
+    let base = RenderSettings {
+        width: 24,
+        height: 24,
+        spp: 256,
+        max_depth: 3,
+        seed: 5,
+        ..RenderSettings::default()
+    };
+    let out = render(&make(uniform_sky([1.0; 3])), &base, &|_| {});
+    let (mut worst, mut bias, mut n) = (0.0f64, 0.0f64, 0.0f64);
+    for y in 0..24 {
+        for x in 0..24 {
+            let dir = camera.direction((x as f32 + 0.5) / 24.0, (y as f32 + 0.5) / 24.0);
+            let t = -camera.origin().y / dir.y;
+            let p = camera.origin() + dir * t;
+            let d = f64::from((centre - p).length());
+            let cos_beta = f64::from(centre.y - p.y) / d;
+            let want = rho * (1.0 - (f64::from(r) / d).powi(2) * cos_beta);
+            let got = f64::from(out.image.get(x, y)[1]);
+            worst = worst.max((got / want - 1.0).abs());
+            bias += got / want - 1.0;
+            n += 1.0;
+        }
+    }
+    // Noise in the penumbra at 256 spp: worst pixel 1.5 %; mean over the pixels −10⁻⁵.
+    assert!(worst < 0.03, "worst pixel {worst}");
+    assert!((bias / n).abs() < 1e-3, "mean {}", bias / n);
+    let on = mean(&render(&make(colourful_sky()), &base, &|_| {}));
+    let off = mean(&render(
+        &make(colourful_sky()),
+        &RenderSettings {
+            mis: false,
+            seed: 6,
+            ..base
+        },
+        &|_| {},
+    ));
+    for c in 0..3 {
+        assert!(
+            (on[c] / off[c] - 1.0).abs() < 0.01,
+            "channel {c}: {} vs {}",
+            on[c],
+            off[c]
+        );
+    }
 }

@@ -2,7 +2,8 @@
 //!
 //! Radiance in W·m⁻²·sr⁻¹, linear Rec.709; pdfs per steradian.
 
-use glam::Vec3A;
+use glam::{DVec3, Vec3A};
+use heliodon_envmap::environment::gauss_legendre_4;
 use heliodon_envmap::sampling::{EnvironmentDraw, EnvironmentSampleF32, EnvironmentSampler};
 
 use super::LightSample;
@@ -13,6 +14,8 @@ use crate::rng::Rng;
 pub struct EnvironmentLight {
     sampler: EnvironmentSampler,
     horizon: Option<HorizonBand>,
+    /// [`EnvironmentLight::upward_irradiance`].
+    upward_irradiance: Option<Vec3A>,
 }
 
 /// The radiance of a sky model in a thin band just above the horizon, where it replaces
@@ -70,6 +73,45 @@ impl HorizonBand {
         }
     }
 
+    /// The band's share of the irradiance on an upward plane, `∫ L d_y dω` over `0 ≤ d_y <
+    /// max_dy`, W·m⁻²: with `dω = dd_y dφ` and the columns' periodic linear interpolant
+    /// integrating to `2π` times a row's mean, `2π ∫ d_y M(d_y) dd_y`, `M` the blend of the
+    /// row means that [`Self::eval`] makes (linear in `t`), taken between node rows by
+    /// Gauss–Legendre quadrature.
+    fn upward_irradiance(&self) -> DVec3 {
+        let means: Vec<DVec3> = self
+            .radiance
+            .chunks_exact(BAND_COLUMNS)
+            .map(|row| {
+                row.iter()
+                    .map(|&rgb| Vec3A::from(rgb).as_dvec3())
+                    .sum::<DVec3>()
+                    / BAND_COLUMNS as f64
+            })
+            .collect();
+        let (t_horizon, t_step) = (f64::from(self.t_horizon), f64::from(self.t_step));
+        let dy_at = |row: usize| 1.0 / (t_horizon + t_step * row as f64) - f64::from(BAND_T_OFFSET);
+        let blend = |dy: f64| {
+            let r = ((1.0 / (dy + f64::from(BAND_T_OFFSET)) - t_horizon) / t_step)
+                .clamp(0.0, (BAND_ROWS - 1) as f64);
+            let row = (r as usize).min(BAND_ROWS - 2);
+            means[row].lerp(means[row + 1], r - row as f64)
+        };
+        let mut e = DVec3::ZERO;
+        for row in 0..BAND_ROWS - 1 {
+            let (a, b) = (
+                dy_at(row).max(0.0),
+                dy_at(row + 1).min(f64::from(self.max_dy)),
+            );
+            if b > a {
+                e += DVec3::from_array(std::array::from_fn(|c| {
+                    gauss_legendre_4(a, b, |dy| dy * blend(dy)[c])
+                }));
+            }
+        }
+        e * std::f64::consts::TAU
+    }
+
     /// Bilinear radiance along unit direction `n` (in the band: `0 ≤ n.y < max_dy`).
     fn eval(&self, n: Vec3A) -> Vec3A {
         let t = 1.0 / (n.y + BAND_T_OFFSET);
@@ -92,9 +134,14 @@ impl HorizonBand {
 impl EnvironmentLight {
     /// Wraps a sampler (which owns its map).
     pub fn new(sampler: EnvironmentSampler) -> Self {
+        let upward_irradiance = sampler
+            .map()
+            .upward_irradiance(0.0, std::f64::consts::FRAC_PI_2)
+            .map(|e| DVec3::from_array(e).as_vec3a());
         Self {
             sampler,
             horizon: None,
+            upward_irradiance,
         }
     }
 
@@ -111,6 +158,15 @@ impl EnvironmentLight {
     pub fn with_horizon_band(mut self, band_rad: f32, radiance: impl Fn(Vec3A) -> Vec3A) -> Self {
         let max_dy = band_rad.clamp(0.0, std::f32::consts::FRAC_PI_2).sin();
         self.horizon = (max_dy > 0.0).then(|| HorizonBand::new(max_dy, radiance));
+        if let Some(band) = &self.horizon {
+            // The map up to the band's top, the band's model radiance below it.
+            let top = std::f64::consts::FRAC_PI_2 - f64::from(band.max_dy).asin();
+            self.upward_irradiance = self
+                .sampler
+                .map()
+                .upward_irradiance(0.0, top)
+                .map(|e| (DVec3::from_array(e) + band.upward_irradiance()).as_vec3a());
+        }
         self
     }
 
@@ -229,6 +285,13 @@ impl EnvironmentLight {
         })
     }
 
+    /// The irradiance this light puts on an unoccluded upward plane, `∫ L max(d_y, 0) dω`,
+    /// RGB, W·m⁻² (exact up to rounding: `EnvironmentMap::upward_irradiance` and the
+    /// horizon band's own integral); `None` for maps other than latlong.
+    pub fn upward_irradiance(&self) -> Option<Vec3A> {
+        self.upward_irradiance
+    }
+
     /// pdf of [`EnvironmentLight::sample`] for `dir`.
     pub fn pdf(&self, dir: Vec3A) -> f32 {
         self.sampler.pdf_f32(dir)
@@ -238,6 +301,59 @@ impl EnvironmentLight {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The upward irradiance of a light with a horizon band is `∫ L max(d_y, 0) dω` of what
+    /// it shows: the map above the band, the model in it. A midpoint sum of `eval` over a
+    /// grid uniform in `d_y` (fine enough for the band's steep turn) agrees within 10⁻⁶ (7 ×
+    /// 10⁻⁸).
+    #[test]
+    fn upward_irradiance_counts_the_horizon_band() {
+        use heliodon_envmap::environment::EnvironmentMap;
+        use heliodon_envmap::projection::ProjectionKind;
+        let sky = |d: Vec3A| {
+            let glow = (-4.0 * d.y.max(0.0)).exp() * (1.0 + 0.3 * d.x);
+            Vec3A::new(0.5 + 2.0 * glow, 0.7 + glow, 1.0 + 0.5 * glow)
+        };
+        let image = heliodon_envmap::bake(&heliodon_envmap::projection::LatLong, 64, 32, |d| {
+            let rgb = sky(d.as_vec3a());
+            if d.y > 0.0 {
+                rgb.to_array()
+            } else {
+                [0.0; 3]
+            }
+        });
+        let (map, _) = EnvironmentMap::new(image, ProjectionKind::LatLong).unwrap();
+        let map = map.with_horizon_edge().unwrap();
+        let light =
+            EnvironmentLight::new(EnvironmentSampler::new(map)).with_horizon_band(0.06, sky);
+        let (n_y, n_phi) = (10_000, 2048);
+        let mut e = glam::DVec3::ZERO;
+        for i in 0..n_y {
+            let dy = (i as f64 + 0.5) / n_y as f64;
+            let horizontal = (1.0 - dy * dy).sqrt();
+            for j in 0..n_phi {
+                let phi = std::f64::consts::TAU * (j as f64 + 0.5) / n_phi as f64;
+                let d = glam::DVec3::new(horizontal * phi.cos(), dy, horizontal * phi.sin());
+                // dω = dd_y dφ.
+                e += light.eval(d.as_vec3a()).as_dvec3()
+                    * dy
+                    * (std::f64::consts::TAU / (n_y as f64 * n_phi as f64));
+            }
+        }
+        let exact = light.upward_irradiance().unwrap().as_dvec3();
+        let no_band = EnvironmentLight::new(light.sampler.clone())
+            .upward_irradiance()
+            .unwrap();
+        assert!(
+            ((exact - e) / e).abs().max_element() < 1e-6,
+            "{exact} vs {e}"
+        );
+        // The map alone misses the band's turn by 3.6 × 10⁻⁴.
+        assert!(
+            ((no_band.as_dvec3() - e) / e).abs().max_element() > 1e-4,
+            "{no_band} vs {e}"
+        );
+    }
 
     /// An environment light's samples report the pdf that `pdf` and the MIS pdf and
     /// radiance that `eval_pdf` give for the same direction (the MIS pdf within binary16

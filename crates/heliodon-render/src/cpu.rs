@@ -195,7 +195,8 @@ fn pixel_sample(
 /// same order, as [`render`] does for its samples `0..k + 1`. So after `n` passes
 /// [`ProgressiveFilm::image`] equals [`render`]'s composite with `spp = n` and the same
 /// settings bit for bit (same operations on the same `f32`s). Keeps only the radiance
-/// sums (96 bytes a pixel): no guide layers, no adaptive sampling.
+/// sums and each pixel's visibility probe (100 bytes a pixel): no guide layers, no adaptive
+/// sampling.
 pub struct ProgressiveFilm {
     settings: RenderSettings,
     sums: Vec<RadianceSums>,

@@ -255,19 +255,27 @@ fn mis_on_and_off_agree_on_the_mean() {
         seed: 3,
         ..RenderSettings::default()
     };
-    let on = mean(&render(&make(), &base, &|_| {}));
-    let off = mean(&render(
-        &make(),
-        &RenderSettings {
-            mis: false,
-            seed: 4,
-            ..base
-        },
-        &|_| {},
-    ));
+    assert_mis_on_and_off_agree(&make(), &base, 4, 0.02);
+}
+
+/// The image means of `scene` rendered with `base` (MIS on) and without MIS (light samples
+/// only, seed `off_seed`) agree within `tolerance` (relative) in every channel.
+fn assert_mis_on_and_off_agree(
+    scene: &RenderScene,
+    base: &RenderSettings,
+    off_seed: u64,
+    tolerance: f64,
+) {
+    let on = mean(&render(scene, base, &|_| {}));
+    let off_settings = RenderSettings {
+        mis: false,
+        seed: off_seed,
+        ..*base
+    };
+    let off = mean(&render(scene, &off_settings, &|_| {}));
     for c in 0..3 {
         assert!(
-            (on[c] / off[c] - 1.0).abs() < 0.02,
+            (on[c] / off[c] - 1.0).abs() < tolerance,
             "channel {c}: {} vs {}",
             on[c],
             off[c]
@@ -1220,22 +1228,5 @@ fn the_control_variate_keeps_the_mean_under_a_partly_blocked_sky() {
     // Noise in the penumbra at 256 spp: worst pixel 1.5 %; mean over the pixels −10⁻⁵.
     assert!(worst < 0.03, "worst pixel {worst}");
     assert!((bias / n).abs() < 1e-3, "mean {}", bias / n);
-    let on = mean(&render(&make(colourful_sky()), &base, &|_| {}));
-    let off = mean(&render(
-        &make(colourful_sky()),
-        &RenderSettings {
-            mis: false,
-            seed: 6,
-            ..base
-        },
-        &|_| {},
-    ));
-    for c in 0..3 {
-        assert!(
-            (on[c] / off[c] - 1.0).abs() < 0.01,
-            "channel {c}: {} vs {}",
-            on[c],
-            off[c]
-        );
-    }
+    assert_mis_on_and_off_agree(&make(colourful_sky()), &base, 6, 0.01);
 }

@@ -283,6 +283,36 @@ fn assert_mis_on_and_off_agree(
     }
 }
 
+/// `∫ L(ω) max(0, n·ω) dω` (W·m⁻², RGB) of `radiance` by the midpoint rule over an
+/// `n_theta × n_phi` grid of polar and azimuth angles over the sphere.
+fn midpoint_irradiance(
+    radiance: impl Fn(glam::DVec3) -> [f32; 3],
+    normal: glam::DVec3,
+    n_theta: usize,
+    n_phi: usize,
+) -> [f64; 3] {
+    let mut e = [0.0f64; 3];
+    for i in 0..n_theta {
+        let theta = (i as f64 + 0.5) * std::f64::consts::PI / n_theta as f64;
+        for j in 0..n_phi {
+            let phi = (j as f64 + 0.5) * std::f64::consts::TAU / n_phi as f64;
+            let d = glam::DVec3::new(
+                theta.sin() * phi.sin(),
+                theta.cos(),
+                -theta.sin() * phi.cos(),
+            );
+            let cos = normal.dot(d);
+            if cos > 0.0 {
+                for (e, l) in e.iter_mut().zip(radiance(d)) {
+                    *e += f64::from(l) * cos * theta.sin();
+                }
+            }
+        }
+    }
+    let cell = (std::f64::consts::PI / n_theta as f64) * (std::f64::consts::TAU / n_phi as f64);
+    e.map(|e| e * cell)
+}
+
 /// A plane tilted 5° about x (within the upper-hemisphere table's 8°) under a map that is
 /// bright below the horizon and dim above: the facet sees a wedge of the bright half, which
 /// only BSDF sampling reaches at an up-facing vertex. MIS on and off must agree on it and
@@ -324,25 +354,7 @@ fn a_tilted_plane_sees_the_environment_below_the_horizon_with_and_without_mis() 
     };
     let t = 5f64.to_radians();
     let normal = glam::DVec3::new(0.0, t.cos(), t.sin());
-    let (n_theta, n_phi) = (720usize, 360usize);
-    let mut irradiance = 0.0;
-    for i in 0..n_theta {
-        let theta = (i as f64 + 0.5) * std::f64::consts::PI / n_theta as f64;
-        for j in 0..n_phi {
-            let phi = (j as f64 + 0.5) * std::f64::consts::TAU / n_phi as f64;
-            let d = glam::DVec3::new(
-                theta.sin() * phi.sin(),
-                theta.cos(),
-                -theta.sin() * phi.cos(),
-            );
-            let cos = normal.dot(d);
-            if cos > 0.0 {
-                let l = f64::from(map.radiance(d)[1]);
-                irradiance += l * cos * theta.sin();
-            }
-        }
-    }
-    irradiance *= (std::f64::consts::PI / n_theta as f64) * (std::f64::consts::TAU / n_phi as f64);
+    let irradiance = midpoint_irradiance(|d| map.radiance(d), normal, 720, 360)[1];
     let expected = rho * irradiance / std::f64::consts::PI;
     for mis in [true, false] {
         let m = mean(&render(&make(), &RenderSettings { mis, ..base }, &|_| {}));
@@ -1125,26 +1137,12 @@ fn a_level_plane_under_an_open_sky_is_exact_at_one_sample() {
         lights: LocalLights::default(),
     };
     let env = scene.environment.as_ref().unwrap();
-    let (n_theta, n_phi) = (16 * 16, 16 * 64);
-    let mut e = [0.0f64; 3];
-    for i in 0..n_theta {
-        let theta = std::f64::consts::FRAC_PI_2 * (i as f64 + 0.5) / n_theta as f64;
-        for j in 0..n_phi {
-            let phi = std::f64::consts::TAU * (j as f64 + 0.5) / n_phi as f64;
-            let d = Vec3A::new(
-                (theta.sin() * phi.cos()) as f32,
-                theta.cos() as f32,
-                (theta.sin() * phi.sin()) as f32,
-            );
-            let l = env.eval(d);
-            let d_omega = theta.sin()
-                * (std::f64::consts::FRAC_PI_2 / n_theta as f64)
-                * (std::f64::consts::TAU / n_phi as f64);
-            for c in 0..3 {
-                e[c] += f64::from(l[c]) * theta.cos() * d_omega;
-            }
-        }
-    }
+    let e = midpoint_irradiance(
+        |d| env.eval(d.as_vec3a()).to_array(),
+        glam::DVec3::Y,
+        512,
+        1024,
+    );
     let a = render(&scene, &settings(1), &|_| {});
     let b = render(
         &scene,

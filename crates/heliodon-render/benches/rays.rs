@@ -20,7 +20,7 @@
 //!
 //! On a loaded machine the timings move by ±30 % from run to run. For comparing two builds
 //! of the ray core, `HELIODON_RAYS_CALLGRIND=1` instead traces 65 536 rays of each set once
-//! on one thread (every 16th primary ray, the first random ones), each set in a function of
+//! on one thread (every 16th row of primary rays, the first random ones), each set in a function of
 //! its own (`callgrind_pass_*`), and exits; under callgrind with a cache model,
 //!
 //! ```text
@@ -42,7 +42,7 @@ use std::time::Instant;
 
 use glam::Vec3A;
 use heliodon_render::mesh_io::{load_mesh, MeshLimits};
-use heliodon_render::{Isa, Ray, SceneGeometry, Shape, TriangleMesh};
+use heliodon_render::{Isa, Ray, SceneGeometry, Shape, TriangleMesh, PACKET_SIZE};
 use rayon::prelude::*;
 
 const RES: usize = 1024;
@@ -207,20 +207,49 @@ enum Kind {
     Any,
 }
 
+/// How the heliodon passes hand rays to the core.
+#[derive(Clone, Copy, PartialEq)]
+enum Batch {
+    /// One ray a call: `intersect` / `occluded`.
+    Single,
+    /// Eight consecutive rays a call: `intersect_packet` / `occluded_packet`.
+    Packets,
+}
+
 /// Rays hit, and one timed pass, seconds.
-fn heliodon_pass(scene: &SceneGeometry, rays: &[Ray], kind: Kind, parallel: bool) -> (usize, f64) {
-    let test = |ray: &Ray| match kind {
-        Kind::Nearest => scene.intersect(ray).is_some(),
-        Kind::Any => scene.occluded(ray),
+fn heliodon_pass(
+    scene: &SceneGeometry,
+    rays: &[Ray],
+    kind: Kind,
+    batch: Batch,
+    parallel: bool,
+) -> (usize, f64) {
+    let test = |chunk: &[Ray]| -> usize {
+        match batch {
+            Batch::Single => chunk
+                .iter()
+                .filter(|r| match kind {
+                    Kind::Nearest => scene.intersect(r).is_some(),
+                    Kind::Any => scene.occluded(r),
+                })
+                .count(),
+            Batch::Packets => chunk
+                .chunks_exact(PACKET_SIZE)
+                .map(|p| {
+                    let p: &[Ray; PACKET_SIZE] = p.try_into().expect("whole packets");
+                    match kind {
+                        Kind::Nearest => scene.intersect_packet(p).iter().flatten().count(),
+                        Kind::Any => scene.occluded_packet(p).iter().filter(|&&b| b).count(),
+                    }
+                })
+                .sum(),
+        }
     };
     let t = Instant::now();
     let hits = if parallel {
-        rays.par_iter()
-            .with_min_len(1024)
-            .filter(|r| test(r))
-            .count()
+        rays.par_chunks(1024).map(test).sum()
     } else {
-        rays.iter().filter(|r| test(r)).count()
+        test(rays)
     };
     (hits, t.elapsed().as_secs_f64())
 }
@@ -235,7 +264,7 @@ macro_rules! callgrind_passes {
         #[inline(never)]
         fn $name(scene: &SceneGeometry, rays: &[Ray], kind: Kind) -> usize {
             std::hint::black_box(stringify!($name));
-            heliodon_pass(scene, rays, kind, false).0
+            heliodon_pass(scene, rays, kind, callgrind_batch(), false).0
         }
     )*};
 }
@@ -250,11 +279,21 @@ callgrind_passes!(
     callgrind_pass_3k_random_any
 );
 
+/// The callgrind mode's batch: single rays, or packets with `HELIODON_RAYS_BATCH=packets`.
+fn callgrind_batch() -> Batch {
+    match std::env::var("HELIODON_RAYS_BATCH").as_deref() {
+        Ok("packets") => Batch::Packets,
+        _ => Batch::Single,
+    }
+}
+
 /// The callgrind mode's passes over `CALLGRIND_RAYS` primary and random rays.
 fn callgrind_mesh(name: &str, scene: &SceneGeometry, primary: &[Ray], random: &[Ray]) {
+    // Whole rows (every 16th), so that neighbouring rays stay neighbours for packets.
     let primary: Vec<Ray> = primary
-        .iter()
+        .chunks(RES)
         .step_by(primary.len() / CALLGRIND_RAYS)
+        .flatten()
         .copied()
         .collect();
     let random = &random[..CALLGRIND_RAYS];
@@ -306,8 +345,8 @@ fn bench_mesh(name: &str, m: TriangleMesh, peer: &mut Option<Peer>, dir: &Path) 
     let peer_name = peer
         .as_ref()
         .map_or("(no peer)".to_owned(), |p| p.version.clone());
-    println!("| {name} | heliodon M rays/s ({threads} threads) | Embree M rays/s ({peer_name}) | ratio | heliodon 1 thread | hit % heliodon / Embree |");
-    println!("| --- | ---: | ---: | ---: | ---: | ---: |");
+    println!("| {name} | heliodon M rays/s ({threads} threads) | heliodon, packets of {PACKET_SIZE} | Embree M rays/s ({peer_name}) | ratio | ratio, packets | heliodon 1 thread | hit % heliodon / Embree |");
+    println!("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
     for (label, rays) in [("primary 1024²", &primary), ("random 2²⁰", &random)] {
         let mut peer_hits = None;
         if let Some(p) = peer.as_mut() {
@@ -319,30 +358,41 @@ fn bench_mesh(name: &str, m: TriangleMesh, peer: &mut Option<Peer>, dir: &Path) 
         }
         for kind in [Kind::Nearest, Kind::Any] {
             // Untimed passes: caches, rayon's threads, Dr.Jit's kernel compilation.
-            let (hits, _) = heliodon_pass(&scene, rays, kind, true);
+            let (hits, _) = heliodon_pass(&scene, rays, kind, Batch::Single, true);
+            let (packet_hits, _) = heliodon_pass(&scene, rays, kind, Batch::Packets, true);
+            assert_eq!(packet_hits, hits, "packets hit as single rays do");
             if let Some(p) = peer.as_mut() {
                 if p.time(kind).is_none() {
                     *peer = None;
                 }
             }
-            let mut ours = Vec::new();
+            let mut single = Vec::new();
+            let mut packets = Vec::new();
             let mut theirs = Vec::new();
             for _ in 0..ROUNDS {
-                let (h, secs) = heliodon_pass(&scene, rays, kind, true);
+                let (h, secs) = heliodon_pass(&scene, rays, kind, Batch::Single, true);
                 assert_eq!(h, hits, "the same rays hit the same");
-                ours.push(secs);
+                single.push(secs);
+                let (h, secs) = heliodon_pass(&scene, rays, kind, Batch::Packets, true);
+                assert_eq!(h, hits, "the same rays hit the same");
+                packets.push(secs);
                 if let Some(secs) = peer.as_mut().and_then(|p| p.time(kind)) {
                     theirs.push(secs);
                 }
             }
-            let (h1, one) = heliodon_pass(&scene, rays, kind, false);
+            let (h1, one) = heliodon_pass(&scene, rays, kind, Batch::Single, false);
             assert_eq!(h1, hits, "one thread and all agree");
-            let ours = rate(rays.len(), median(ours));
-            let (theirs, ratio) = if theirs.len() == ROUNDS {
+            let single = rate(rays.len(), median(single));
+            let packets = rate(rays.len(), median(packets));
+            let (theirs, ratio, packet_ratio) = if theirs.len() == ROUNDS {
                 let e = rate(rays.len(), median(theirs));
-                (format!("{e:.1}"), format!("{:.2}", ours / e))
+                (
+                    format!("{e:.1}"),
+                    format!("{:.2}", single / e),
+                    format!("{:.2}", packets / e),
+                )
             } else {
-                ("–".into(), "–".into())
+                ("–".into(), "–".into(), "–".into())
             };
             let pct = |h: usize| format!("{:.2}", 100.0 * h as f64 / rays.len() as f64);
             let what = match kind {
@@ -350,7 +400,7 @@ fn bench_mesh(name: &str, m: TriangleMesh, peer: &mut Option<Peer>, dir: &Path) 
                 Kind::Any => "any hit",
             };
             println!(
-                "| {label} {what} | {ours:.1} | {theirs} | {ratio} | {:.1} | {} / {} |",
+                "| {label} {what} | {single:.1} | {packets:.1} | {theirs} | {ratio} | {packet_ratio} | {:.1} | {} / {} |",
                 rate(rays.len(), one),
                 pct(hits),
                 peer_hits.map_or("–".into(), pct)

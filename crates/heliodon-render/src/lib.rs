@@ -20,7 +20,8 @@
 //! - [`SceneGeometry`]: all shapes of a scene behind one `intersect` / `occluded` pair.
 //!   Triangles of every mesh are flattened into one BVH (with shape ids); spheres, which
 //!   are few, go into a second BVH so the triangle loop stays branch-free. Triangles are
-//!   stored in leaf order as packets of four and tested four at a time.
+//!   stored in leaf order as packets of four and tested four at a time. Coherent rays can
+//!   also be traced eight at a time ([`SceneGeometry::intersect_packet`]).
 
 #![deny(missing_docs)]
 
@@ -35,6 +36,8 @@ pub mod geometry;
 pub mod integrator;
 pub mod lights;
 pub mod mesh_io;
+#[cfg(target_arch = "x86_64")]
+mod packet;
 pub mod rng;
 pub mod sampling;
 pub mod scene;
@@ -44,6 +47,10 @@ use glam::{Vec2, Vec3, Vec3A};
 pub use bvh::{Bvh, Isa};
 use geometry::triangle::{PacketHit, TrianglePacket, WatertightRay, LANES};
 pub use geometry::{Aabb, GeometryError, Hit, Plane, Ray, Sphere, Transform, TriangleMesh};
+
+/// Rays traced together by [`SceneGeometry::intersect_packet`] and
+/// [`SceneGeometry::occluded_packet`]: eight, one per lane of a 256-bit AVX register.
+pub const PACKET_SIZE: usize = 8;
 
 /// One shape of a scene. Its id is its position in the list given to
 /// [`SceneGeometry::new`]. A [`Plane`] enters as `Shape::Mesh(plane.to_mesh()?)`.
@@ -224,8 +231,15 @@ impl SceneGeometry {
         }
         let mut best: Option<(usize, f32, f32)> = None;
         let t_tri = self.trace_triangles::<false>(ray, |k, h| best = Some((k, h.b1, h.b2)));
+        self.nearest_hit(ray, t_tri.zip(best).map(|(t, (k, b1, b2))| (k, t, b1, b2)))
+    }
+
+    /// The hit of `ray` given its nearest triangle hit `(slot, t, b1, b2)`: a sphere's
+    /// when one is nearer.
+    #[inline(always)]
+    fn nearest_hit(&self, ray: &Ray, triangle: Option<(usize, f32, f32, f32)>) -> Option<Hit> {
         let mut sphere_ray = *ray;
-        if let Some(t) = t_tri {
+        if let Some((_, t, _, _)) = triangle {
             sphere_ray.t_max = t;
         }
         let mut best_sphere = None;
@@ -256,9 +270,44 @@ impl SceneGeometry {
                 shape,
             });
         }
-        let (k, b1, b2) = best?;
-        let t = t_tri?;
+        let (k, t, b1, b2) = triangle?;
         Some(self.triangle_hit(k, t, b1, b2))
+    }
+
+    /// [`SceneGeometry::intersect`] of eight rays at once: the same hits, bit for bit.
+    ///
+    /// Rays whose directions share their signs and dominant axis (a camera's neighbouring
+    /// pixels, rays towards one light) are traced as one packet where the CPU has AVX2
+    /// ([`Isa`]): each BVH node is fetched and tested once for all eight, which is faster
+    /// when they visit much the same nodes. Other rays are traced one by one.
+    pub fn intersect_packet(&self, rays: &[Ray; PACKET_SIZE]) -> [Option<Hit>; PACKET_SIZE] {
+        #[cfg(target_arch = "x86_64")]
+        if let Isa::Avx2(v3) = self.triangle_bvh.isa() {
+            if let Some(hits) = v3.vectorize(packet::Nearest {
+                scene: self,
+                rays,
+                v3,
+            }) {
+                return hits;
+            }
+        }
+        rays.each_ref().map(|r| self.intersect(r))
+    }
+
+    /// [`SceneGeometry::occluded`] of eight rays at once, traced as one packet when they
+    /// are coherent ([`SceneGeometry::intersect_packet`]).
+    pub fn occluded_packet(&self, rays: &[Ray; PACKET_SIZE]) -> [bool; PACKET_SIZE] {
+        #[cfg(target_arch = "x86_64")]
+        if let Isa::Avx2(v3) = self.triangle_bvh.isa() {
+            if let Some(blocked) = v3.vectorize(packet::Occluded {
+                scene: self,
+                rays,
+                v3,
+            }) {
+                return blocked;
+            }
+        }
+        rays.each_ref().map(|r| self.occluded(r))
     }
 
     /// Traces the triangle BVH: `on_hit(slot, hit)` is called for each hit accepted (each
@@ -272,8 +321,10 @@ impl SceneGeometry {
         // The shear of the watertight test is set up at the first leaf reached: most camera
         // rays of a framed object reach none.
         let mut wt: Option<WatertightRay> = None;
-        self.triangle_bvh
-            .traverse::<ANY_HIT, _>(ray, |start, count, mut t_max| {
+        self.triangle_bvh.traverse::<ANY_HIT, _>(
+            ray,
+            #[inline(always)]
+            |start, count, mut t_max| {
                 let wt = wt.get_or_insert_with(|| WatertightRay::new(ray));
                 let mut found = None;
                 let end = start + count;
@@ -292,7 +343,8 @@ impl SceneGeometry {
                     first += LANES;
                 }
                 found
-            })
+            },
+        )
     }
 
     fn triangle_hit(&self, k: usize, t: f32, b1: f32, b2: f32) -> Hit {
@@ -323,15 +375,19 @@ impl SceneGeometry {
         if !ray.is_valid() {
             return false;
         }
-        self.trace_triangles::<true>(ray, |_, _| {}).is_some()
-            || self
-                .sphere_bvh
-                .traverse::<true, _>(ray, |start, count, t_max| {
-                    self.spheres[start..start + count]
-                        .iter()
-                        .find_map(|(s, _)| s.intersect_t(&Ray { t_max, ..*ray }))
-                })
-                .is_some()
+        self.trace_triangles::<true>(ray, |_, _| {}).is_some() || self.sphere_occludes(ray)
+    }
+
+    /// Whether a sphere blocks the ray in `(0, ray.t_max)`.
+    #[inline(always)]
+    fn sphere_occludes(&self, ray: &Ray) -> bool {
+        self.sphere_bvh
+            .traverse::<true, _>(ray, |start, count, t_max| {
+                self.spheres[start..start + count]
+                    .iter()
+                    .find_map(|(s, _)| s.intersect_t(&Ray { t_max, ..*ray }))
+            })
+            .is_some()
     }
 
     /// Origin for shadow (and other secondary) rays from a hit, with the shadow-terminator

@@ -40,3 +40,141 @@ impl Isa {
         }
     }
 }
+
+/// Eight-lane single-precision operations for code compiled with AVX2 (the packet
+/// queries), as `#[inline(always)]` methods. Closures would not do: a closure is a function
+/// of its own, compiled without the target features of the function it is written in
+/// unless it is inlined first, and then each AVX intrinsic in it becomes a call.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub(crate) struct Avx8(pub pulp::x86::V3);
+
+#[cfg(target_arch = "x86_64")]
+#[allow(missing_docs)]
+impl Avx8 {
+    #[inline(always)]
+    pub fn splat(self, x: f32) -> F8 {
+        self.0.avx._mm256_set1_ps(x)
+    }
+    #[inline(always)]
+    pub fn zero(self) -> F8 {
+        self.0.avx._mm256_setzero_ps()
+    }
+    #[inline(always)]
+    pub fn add(self, a: F8, b: F8) -> F8 {
+        self.0.avx._mm256_add_ps(a, b)
+    }
+    #[inline(always)]
+    pub fn sub(self, a: F8, b: F8) -> F8 {
+        self.0.avx._mm256_sub_ps(a, b)
+    }
+    #[inline(always)]
+    pub fn mul(self, a: F8, b: F8) -> F8 {
+        self.0.avx._mm256_mul_ps(a, b)
+    }
+    #[inline(always)]
+    pub fn div(self, a: F8, b: F8) -> F8 {
+        self.0.avx._mm256_div_ps(a, b)
+    }
+    #[inline(always)]
+    pub fn min(self, a: F8, b: F8) -> F8 {
+        self.0.avx._mm256_min_ps(a, b)
+    }
+    #[inline(always)]
+    pub fn max(self, a: F8, b: F8) -> F8 {
+        self.0.avx._mm256_max_ps(a, b)
+    }
+    /// `a < b` per lane (ordered: false where either is NaN), as a blend mask.
+    #[inline(always)]
+    pub fn lt(self, a: F8, b: F8) -> F8 {
+        self.0
+            .avx
+            ._mm256_cmp_ps::<{ core::arch::x86_64::_CMP_LT_OQ }>(a, b)
+    }
+    #[inline(always)]
+    pub fn le(self, a: F8, b: F8) -> F8 {
+        self.0
+            .avx
+            ._mm256_cmp_ps::<{ core::arch::x86_64::_CMP_LE_OQ }>(a, b)
+    }
+    #[inline(always)]
+    pub fn gt(self, a: F8, b: F8) -> F8 {
+        self.0
+            .avx
+            ._mm256_cmp_ps::<{ core::arch::x86_64::_CMP_GT_OQ }>(a, b)
+    }
+    #[inline(always)]
+    pub fn eq(self, a: F8, b: F8) -> F8 {
+        self.0
+            .avx
+            ._mm256_cmp_ps::<{ core::arch::x86_64::_CMP_EQ_OQ }>(a, b)
+    }
+    /// `a ≠ b` per lane (unordered: true where either is NaN, as SSE's `cmpneq`).
+    #[inline(always)]
+    pub fn ne(self, a: F8, b: F8) -> F8 {
+        self.0
+            .avx
+            ._mm256_cmp_ps::<{ core::arch::x86_64::_CMP_NEQ_UQ }>(a, b)
+    }
+    #[inline(always)]
+    pub fn and(self, a: F8, b: F8) -> F8 {
+        self.0.avx._mm256_and_ps(a, b)
+    }
+    #[inline(always)]
+    pub fn or(self, a: F8, b: F8) -> F8 {
+        self.0.avx._mm256_or_ps(a, b)
+    }
+    /// `!a & b`.
+    #[inline(always)]
+    pub fn and_not(self, a: F8, b: F8) -> F8 {
+        self.0.avx._mm256_andnot_ps(a, b)
+    }
+    /// `b` where `mask` is set, else `a`.
+    #[inline(always)]
+    pub fn select(self, a: F8, b: F8, mask: F8) -> F8 {
+        self.0.avx._mm256_blendv_ps(a, b, mask)
+    }
+    /// `|a|` (the sign bit cleared).
+    #[inline(always)]
+    pub fn abs(self, a: F8) -> F8 {
+        self.0.avx._mm256_andnot_ps(self.splat(-0.0), a)
+    }
+    /// The magnitude of `a` with the sign of `b` (as `f32::copysign`).
+    #[inline(always)]
+    pub fn copysign(self, a: F8, b: F8) -> F8 {
+        let sign = self.splat(-0.0);
+        self.or(self.abs(a), self.and(b, sign))
+    }
+    /// `-a` (the sign bit flipped, as glam's `Neg`).
+    #[inline(always)]
+    pub fn neg(self, a: F8) -> F8 {
+        self.0.avx._mm256_xor_ps(a, self.splat(-0.0))
+    }
+    /// The smallest lane.
+    #[inline(always)]
+    pub fn min_lane(self, a: F8) -> f32 {
+        let avx = self.0.avx;
+        let a = avx._mm256_min_ps(a, avx._mm256_permute2f128_ps::<1>(a, a));
+        let a = avx._mm256_min_ps(a, avx._mm256_permute_ps::<0b01_00_11_10>(a));
+        let a = avx._mm256_min_ps(a, avx._mm256_permute_ps::<0b10_11_00_01>(a));
+        avx._mm256_cvtss_f32(a)
+    }
+    /// The largest lane.
+    #[inline(always)]
+    pub fn max_lane(self, a: F8) -> f32 {
+        let avx = self.0.avx;
+        let a = avx._mm256_max_ps(a, avx._mm256_permute2f128_ps::<1>(a, a));
+        let a = avx._mm256_max_ps(a, avx._mm256_permute_ps::<0b01_00_11_10>(a));
+        let a = avx._mm256_max_ps(a, avx._mm256_permute_ps::<0b10_11_00_01>(a));
+        avx._mm256_cvtss_f32(a)
+    }
+    /// Bit `i` set when lane `i` of the mask is.
+    #[inline(always)]
+    pub fn bits(self, mask: F8) -> u32 {
+        self.0.avx._mm256_movemask_ps(mask) as u32
+    }
+}
+
+/// Eight `f32` lanes.
+#[cfg(target_arch = "x86_64")]
+pub(crate) type F8 = core::arch::x86_64::__m256;

@@ -22,7 +22,9 @@
 //! at once.
 
 mod build;
-mod isa;
+pub(crate) mod isa;
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod packet;
 
 pub use isa::Isa;
 
@@ -170,7 +172,7 @@ impl SlabRay {
 /// slab plane through the origin; a tiny stand-in of the same sign keeps every product
 /// finite or ±∞, never NaN.
 #[inline(always)]
-fn safe_inv_dir(ray: &Ray) -> Vec3A {
+pub(crate) fn safe_inv_dir(ray: &Ray) -> Vec3A {
     let d = ray.dir;
     let tiny = Vec3A::splat(1e-30);
     Vec3A::select(d.abs().cmplt(tiny), tiny.copysign(d), d).recip()
@@ -927,5 +929,76 @@ mod tests {
         }
         // Most rays start near the sphere and the slivers: a test that hits little tests little.
         assert!(hits > n / 3, "{hits} of {n}");
+    }
+
+    #[test]
+    fn packets_match_single_rays() {
+        // Eight rays at once give each ray's single-ray answer bit for bit: coherent packets
+        // (a pinhole camera's 8 × 1 pixel rows and shadow rays from one point, traced as
+        // packets where the CPU has AVX2), packets cut short at and past their hits, and
+        // incoherent packets (which fall back to single rays); a sphere in the scene makes
+        // the packet path hand over to the sphere hierarchy.
+        let mut rng = Rng(23);
+        let mesh = test_mesh(&mut rng);
+        let sphere = crate::Sphere::new(Vec3A::new(0.3, 1.2, 0.4), 0.35).expect("valid sphere");
+        for shapes in [
+            vec![crate::Shape::Mesh(mesh.clone())],
+            vec![crate::Shape::Mesh(mesh), crate::Shape::Sphere(sphere)],
+        ] {
+            let scene = crate::SceneGeometry::new(shapes).expect("scene builds");
+            let mut packets = Vec::new();
+            let eye = Vec3A::new(0.2, 0.4, 4.0);
+            for y in 0..48 {
+                for x0 in (0..48).step_by(8) {
+                    packets.push(std::array::from_fn(|i| {
+                        let u = (x0 + i) as f32 / 24.0 - 1.0;
+                        let v = 1.0 - y as f32 / 24.0;
+                        Ray::infinite(eye, Vec3A::new(0.8 * u, 0.8 * v, -1.0))
+                    }));
+                }
+            }
+            for _ in 0..200 {
+                let o = 2.5 * rng.signed();
+                let target = 0.5 * rng.signed();
+                let spread = 0.05 * rng.f32();
+                packets.push(std::array::from_fn(|_| {
+                    Ray::new(o, target - o + spread * rng.signed(), 0.5 + 3.0 * rng.f32())
+                }));
+                packets.push(std::array::from_fn(|_| {
+                    Ray::infinite(2.5 * rng.signed(), rng.signed())
+                }));
+            }
+            let mut coherent = 0;
+            let mut hits = 0;
+            for rays in &packets {
+                let single = rays.each_ref().map(|r| scene.intersect(r));
+                assert_eq!(scene.intersect_packet(rays), single, "{rays:?}");
+                let blocked = rays.each_ref().map(|r| scene.occluded(r));
+                assert_eq!(scene.occluded_packet(rays), blocked, "{rays:?}");
+                hits += single.iter().flatten().count();
+                // The same rays cut off at and just past each one's hit.
+                let cut = std::array::from_fn(|i| {
+                    let mut r = rays[i];
+                    if let Some(h) = single[i] {
+                        r.t_max = if i % 2 == 0 { h.t } else { h.t.next_up() };
+                    }
+                    r
+                });
+                let blocked = cut.each_ref().map(|r| scene.occluded(r));
+                assert_eq!(scene.occluded_packet(&cut), blocked, "{cut:?}");
+                let dirs = rays.map(|r| r.dir);
+                let same_signs = dirs
+                    .iter()
+                    .all(|d| (0..3).all(|a| (d[a] < 0.0) == (dirs[0][a] < 0.0)));
+                coherent += usize::from(same_signs);
+            }
+            // Most packets are coherent, and they hit: the packet path is exercised.
+            assert!(
+                coherent > packets.len() / 2,
+                "{coherent} of {}",
+                packets.len()
+            );
+            assert!(hits > packets.len() * 2, "{hits}");
+        }
     }
 }

@@ -8,6 +8,8 @@ mod aabb;
 mod mesh;
 mod plane;
 mod ray;
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod ray_packet;
 mod sphere;
 pub mod terminator;
 mod transform;

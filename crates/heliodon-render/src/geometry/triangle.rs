@@ -43,6 +43,12 @@ impl TrianglePacket {
         Self { v }
     }
 
+    /// Coordinate `axis` of vertex `vertex` of the triangle in `lane`, m.
+    #[inline(always)]
+    pub fn coordinate(&self, vertex: usize, axis: usize, lane: usize) -> f32 {
+        self.v[vertex][axis][lane]
+    }
+
     /// Vertices `[p0, p1, p2]` of the triangle in `lane`, m.
     pub fn vertices(&self, lane: usize) -> [Vec3A; 3] {
         self.v
@@ -64,6 +70,33 @@ pub(crate) struct PacketHit {
     pub b2: f32,
 }
 
+/// The watertight test's per-ray frame (paper Listing 1): the axis permutation
+/// `[kx, ky, kz]`, with `kz` the axis where the direction is largest in magnitude, and the
+/// shear constants `[Sx, Sy, Sz]`.
+#[inline]
+pub(crate) fn shear(d: Vec3A) -> ([usize; 3], [f32; 3]) {
+    let a = d.abs();
+    let kz = if a.x > a.y {
+        if a.x > a.z {
+            0
+        } else {
+            2
+        }
+    } else if a.y > a.z {
+        1
+    } else {
+        2
+    };
+    let mut kx = (kz + 1) % 3;
+    let mut ky = (kx + 1) % 3;
+    // Swap to preserve the winding (and so the sign of the edge functions).
+    if d[kz] < 0.0 {
+        std::mem::swap(&mut kx, &mut ky);
+    }
+    let sz = 1.0 / d[kz];
+    ([kx, ky, kz], [d[kx] * sz, d[ky] * sz, sz])
+}
+
 /// Per-ray data of the watertight test (paper §3, "per-ray precomputation"), splatted
 /// over the lanes of a [`TrianglePacket`].
 #[derive(Debug, Clone, Copy)]
@@ -78,33 +111,11 @@ pub(crate) struct WatertightRay {
 impl WatertightRay {
     #[inline]
     pub fn new(ray: &Ray) -> Self {
-        let d = ray.dir;
-        let a = d.abs();
-        // kz: the dimension where the direction is largest in magnitude.
-        let kz = if a.x > a.y {
-            if a.x > a.z {
-                0
-            } else {
-                2
-            }
-        } else if a.y > a.z {
-            1
-        } else {
-            2
-        };
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        // Swap to preserve the winding (and so the sign of the edge functions).
-        if d[kz] < 0.0 {
-            std::mem::swap(&mut kx, &mut ky);
-        }
-        let sz = 1.0 / d[kz];
-        let sx = d[kx] * sz;
-        let sy = d[ky] * sz;
+        let (k, s) = shear(ray.dir);
         Self {
             origin: [0, 1, 2].map(|i| Vec4::splat(ray.origin[i])),
-            k: [kx, ky, kz],
-            s: [sx, sy, sz].map(Vec4::splat),
+            k,
+            s: s.map(Vec4::splat),
         }
     }
 
@@ -135,7 +146,13 @@ impl WatertightRay {
         let zero = Vec4::ZERO;
         let on_edge = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask() & lanes;
         if on_edge != 0 {
-            edges_in_double(on_edge, [ax, ay, bx, by, cx, cy], [&mut u, &mut v, &mut w]);
+            let mut uvw = [u, v, w].map(|q| q.to_array());
+            edges_in_double(
+                on_edge,
+                [ax, ay, bx, by, cx, cy].map(|q| q.to_array()),
+                &mut uvw,
+            );
+            [u, v, w] = uvw.map(Vec4::from_array);
         }
         let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
         let positive = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
@@ -174,11 +191,15 @@ impl WatertightRay {
 /// The edge functions `u, v, w` of the lanes in `on_edge`, recomputed in double precision
 /// from the sheared vertices `[ax, ay, bx, by, cx, cy]`, where the products of two f32 are
 /// exact (paper §3). Rare (a ray through an edge or vertex), so kept out of line: the
-/// packet test stays small enough to inline into the traversal loop.
+/// packet tests stay small enough to inline into the traversal loop.
 #[cold]
 #[inline(never)]
-fn edges_in_double(on_edge: u32, sheared: [Vec4; 6], [u, v, w]: [&mut Vec4; 3]) {
-    let [ax, ay, bx, by, cx, cy] = sheared.map(|q| q.to_array());
+pub(crate) fn edges_in_double<const N: usize>(
+    on_edge: u32,
+    sheared: [[f32; N]; 6],
+    [u, v, w]: &mut [[f32; N]; 3],
+) {
+    let [ax, ay, bx, by, cx, cy] = sheared;
     let f = f64::from;
     let mut m = on_edge;
     while m != 0 {

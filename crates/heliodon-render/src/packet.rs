@@ -1,0 +1,122 @@
+//! The scene's packet queries ([`SceneGeometry::intersect_packet`],
+//! [`SceneGeometry::occluded_packet`]) compiled for AVX2: `pulp`'s `vectorize` runs each
+//! struct's `call` in a `#[target_feature]` function after its CPU check, with the
+//! traversal and the triangle test inlined into it.
+
+use pulp::x86::V3;
+
+use crate::bvh::isa::{Avx8, F8};
+use crate::bvh::packet::PacketSlab;
+use crate::geometry::ray_packet::{PacketRays, WatertightPacket};
+use crate::geometry::triangle::LANES;
+use crate::{Hit, Ray, SceneGeometry, PACKET_SIZE};
+
+/// The packet's box and triangle test data and `t_max` lanes, or `None` when the rays
+/// cannot be traced as one packet (one is invalid, or they differ in direction signs or
+/// dominant axis).
+#[inline(always)]
+fn packet_setup(v3: V3, rays: &[Ray; PACKET_SIZE]) -> Option<(PacketSlab, WatertightPacket, F8)> {
+    let lanes = PacketRays::new(Avx8(v3), rays)?;
+    let slab = PacketSlab::new(Avx8(v3), &lanes)?;
+    let watertight = WatertightPacket::new(v3, &lanes)?;
+    Some((slab, watertight, lanes.t_max))
+}
+
+/// The nearest hits of eight coherent rays.
+pub(crate) struct Nearest<'a> {
+    pub scene: &'a SceneGeometry,
+    pub rays: &'a [Ray; PACKET_SIZE],
+    pub v3: V3,
+}
+
+impl pulp::NullaryFnOnce for Nearest<'_> {
+    type Output = Option<[Option<Hit>; PACKET_SIZE]>;
+
+    #[inline(always)]
+    fn call(self) -> Self::Output {
+        let Self { scene, rays, v3 } = self;
+        let x8 = Avx8(v3);
+        let (slab, watertight, t_max) = packet_setup(v3, rays)?;
+        // Per ray: the triangle slot hit, and its barycentrics.
+        let mut slot = [usize::MAX; PACKET_SIZE];
+        let mut b1 = x8.zero();
+        let mut b2 = x8.zero();
+        let t = scene.triangle_bvh.traverse_packet::<false, _>(
+            v3,
+            &slab,
+            t_max,
+            #[inline(always)]
+            |start, count, t_max: &mut F8| {
+                for first in (start..start + count).step_by(LANES) {
+                    let packet = &scene.packets[first / LANES];
+                    for lane in 0..(start + count - first).min(LANES) {
+                        let Some(h) = watertight.intersect(packet, lane, *t_max) else {
+                            continue;
+                        };
+                        *t_max = x8.select(*t_max, h.t, h.hit);
+                        b1 = x8.select(b1, h.b1, h.hit);
+                        b2 = x8.select(b2, h.b2, h.hit);
+                        let mut m = x8.bits(h.hit);
+                        while m != 0 {
+                            let i = m.trailing_zeros() as usize;
+                            m &= m - 1;
+                            slot[i] = first + lane;
+                        }
+                    }
+                }
+            },
+        );
+        let (t, b1, b2): ([f32; PACKET_SIZE], [f32; PACKET_SIZE], [f32; PACKET_SIZE]) =
+            (pulp::cast(t), pulp::cast(b1), pulp::cast(b2));
+        let mut hits = [None; PACKET_SIZE];
+        for (i, hit) in hits.iter_mut().enumerate() {
+            let triangle = (slot[i] != usize::MAX).then_some((slot[i], t[i], b1[i], b2[i]));
+            *hit = scene.nearest_hit(&rays[i], triangle);
+        }
+        Some(hits)
+    }
+}
+
+/// Whether each of eight coherent rays is blocked.
+pub(crate) struct Occluded<'a> {
+    pub scene: &'a SceneGeometry,
+    pub rays: &'a [Ray; PACKET_SIZE],
+    pub v3: V3,
+}
+
+impl pulp::NullaryFnOnce for Occluded<'_> {
+    type Output = Option<[bool; PACKET_SIZE]>;
+
+    #[inline(always)]
+    fn call(self) -> Self::Output {
+        let Self { scene, rays, v3 } = self;
+        let x8 = Avx8(v3);
+        let (slab, watertight, t_max) = packet_setup(v3, rays)?;
+        let done = x8.splat(f32::NEG_INFINITY);
+        let t = scene.triangle_bvh.traverse_packet::<true, _>(
+            v3,
+            &slab,
+            t_max,
+            #[inline(always)]
+            |start, count, t_max: &mut F8| {
+                for first in (start..start + count).step_by(LANES) {
+                    let packet = &scene.packets[first / LANES];
+                    for lane in 0..(start + count - first).min(LANES) {
+                        if let Some(h) = watertight.intersect(packet, lane, *t_max) {
+                            *t_max = x8.select(*t_max, done, h.hit);
+                        }
+                    }
+                }
+            },
+        );
+        // Rays still active (t_max > 0) found no triangle.
+        let open = x8.bits(x8.gt(t, x8.zero()));
+        let mut blocked = [true; PACKET_SIZE];
+        for (i, b) in blocked.iter_mut().enumerate() {
+            if open & (1 << i) != 0 {
+                *b = scene.sphere_occludes(&rays[i]);
+            }
+        }
+        Some(blocked)
+    }
+}

@@ -101,7 +101,16 @@ pub struct SceneGeometry {
     sphere_bvh: Bvh,
     /// Spheres with their shape ids, in BVH leaf order.
     spheres: Vec<(Sphere, u32)>,
+    /// Whether the triangle BVH and its triangles are larger than [`INTERLEAVE_BYTES`], so
+    /// that incoherent packets trace interleaved ([`SceneGeometry::intersect_packet`]).
+    interleave: bool,
 }
+
+/// Size of the triangle BVH and triangles beyond which incoherent packets are traced
+/// interleaved: above the 0.5–2 MiB L2 cache of one core of current x86-64 CPUs, where
+/// rays wait for memory. Below it interleaving has no waits to hide and costs 5–10 % (the
+/// 3.7k-triangle bunny of benches/rays.rs, 0.24 MiB).
+const INTERLEAVE_BYTES: usize = 1 << 20;
 
 impl SceneGeometry {
     /// Builds the acceleration structures over all shapes (in parallel for large meshes).
@@ -157,7 +166,7 @@ impl SceneGeometry {
             .collect();
         let triangle_bvh = Bvh::build(&tri_bounds, LANES);
         let order = triangle_bvh.primitive_order();
-        let packets = order
+        let packets: Vec<TrianglePacket> = order
             .chunks(LANES)
             .map(|chunk| {
                 let v: Vec<[Vec3A; 3]> = chunk
@@ -185,7 +194,10 @@ impl SceneGeometry {
             .iter()
             .map(|&i| spheres[i as usize])
             .collect();
+        let bytes = triangle_bvh.node_count() * std::mem::size_of::<bvh::Node>()
+            + packets.len() * std::mem::size_of::<TrianglePacket>();
         Ok(Self {
+            interleave: bytes > INTERLEAVE_BYTES,
             shapes,
             triangle_count: tris.len(),
             triangle_bvh,
@@ -290,6 +302,13 @@ impl SceneGeometry {
             }) {
                 return hits;
             }
+            if self.interleave {
+                return v3.vectorize(packet::NearestInterleaved {
+                    scene: self,
+                    rays,
+                    v3,
+                });
+            }
         }
         rays.each_ref().map(|r| self.intersect(r))
     }
@@ -305,6 +324,13 @@ impl SceneGeometry {
                 v3,
             }) {
                 return blocked;
+            }
+            if self.interleave {
+                return v3.vectorize(packet::OccludedInterleaved {
+                    scene: self,
+                    rays,
+                    v3,
+                });
             }
         }
         rays.each_ref().map(|r| self.occluded(r))
@@ -324,27 +350,71 @@ impl SceneGeometry {
         self.triangle_bvh.traverse::<ANY_HIT, _>(
             ray,
             #[inline(always)]
-            |start, count, mut t_max| {
+            |start, count, t_max| {
                 let wt = wt.get_or_insert_with(|| WatertightRay::new(ray));
-                let mut found = None;
-                let end = start + count;
-                let mut first = start;
-                while first < end {
-                    // Lanes holding triangles of this leaf (the last packet may be partial).
-                    let lanes = (1u32 << (end - first).min(LANES)) - 1;
-                    if let Some(h) = wt.intersect4(&self.packets[first / LANES], lanes, t_max) {
-                        on_hit(first + h.lane, h);
-                        found = Some(h.t);
-                        if ANY_HIT {
-                            break;
-                        }
-                        t_max = h.t;
-                    }
-                    first += LANES;
-                }
-                found
+                self.leaf_hit::<ANY_HIT>(wt, start, count, t_max, &mut on_hit)
             },
         )
+    }
+
+    /// The triangle BVH's leaf test: the triangles at slots `start..start + count` against
+    /// the ray, a packet of four at a time. `on_hit(slot, hit)` is called for each hit
+    /// accepted (each nearer than the last; only the first with `ANY_HIT`); returns the
+    /// last one's distance.
+    #[inline(always)]
+    fn leaf_hit<const ANY_HIT: bool>(
+        &self,
+        wt: &WatertightRay,
+        start: usize,
+        count: usize,
+        mut t_max: f32,
+        on_hit: &mut impl FnMut(usize, PacketHit),
+    ) -> Option<f32> {
+        let mut found = None;
+        let end = start + count;
+        let mut first = start;
+        while first < end {
+            // Lanes holding triangles of this leaf (the last packet may be partial).
+            let lanes = (1u32 << (end - first).min(LANES)) - 1;
+            if let Some(h) = wt.intersect4(&self.packets[first / LANES], lanes, t_max) {
+                on_hit(first + h.lane, h);
+                found = Some(h.t);
+                if ANY_HIT {
+                    break;
+                }
+                t_max = h.t;
+            }
+            first += LANES;
+        }
+        found
+    }
+
+    /// Asks the cache for the triangles of the leaf starting at slot `start` (its first
+    /// packet, the common leaf) ahead of their test.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn prefetch_leaf(&self, v3: pulp::x86::V3, start: usize) {
+        use core::arch::x86_64::_MM_HINT_T0;
+        if let Some(packet) = self.packets.get(start / LANES) {
+            // Every cache line the packet touches: 144 bytes from any 16-byte boundary.
+            let bytes: *const i8 = (packet as *const TrianglePacket).cast();
+            let size = std::mem::size_of::<TrianglePacket>();
+            for offset in (0..size).step_by(64).chain([size - 1]) {
+                v3.sse
+                    ._mm_prefetch::<_MM_HINT_T0>(bytes.wrapping_add(offset));
+            }
+        }
+    }
+
+    /// Asks the cache for the record of triangle slot `k`, which a hit there reads.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn prefetch_triangle_id(&self, v3: pulp::x86::V3, k: usize) {
+        use core::arch::x86_64::_MM_HINT_T0;
+        if let Some(id) = self.triangle_ids.get(k) {
+            v3.sse
+                ._mm_prefetch::<_MM_HINT_T0>((id as *const TriangleId).cast());
+        }
     }
 
     fn triangle_hit(&self, k: usize, t: f32, b1: f32, b2: f32) -> Hit {

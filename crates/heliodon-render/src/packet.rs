@@ -8,7 +8,7 @@ use pulp::x86::V3;
 use crate::bvh::isa::{Avx8, F8};
 use crate::bvh::packet::PacketSlab;
 use crate::geometry::ray_packet::{PacketRays, WatertightPacket};
-use crate::geometry::triangle::LANES;
+use crate::geometry::triangle::{PacketHit, WatertightRay, LANES};
 use crate::{Hit, Ray, SceneGeometry, PACKET_SIZE};
 
 /// The packet's box and triangle test data and `t_max` lanes, or `None` when the rays
@@ -119,4 +119,93 @@ impl pulp::NullaryFnOnce for Occluded<'_> {
         }
         Some(blocked)
     }
+}
+
+/// The nearest hits of eight rays that are not coherent, traced interleaved
+/// ([`Bvh::traverse_interleaved`](crate::Bvh)).
+pub(crate) struct NearestInterleaved<'a> {
+    pub scene: &'a SceneGeometry,
+    pub rays: &'a [Ray; PACKET_SIZE],
+    pub v3: V3,
+}
+
+impl pulp::NullaryFnOnce for NearestInterleaved<'_> {
+    type Output = [Option<Hit>; PACKET_SIZE];
+
+    #[inline(always)]
+    fn call(self) -> Self::Output {
+        let Self { scene, rays, v3 } = self;
+        let mut best: [Option<(usize, f32, f32)>; PACKET_SIZE] = [None; PACKET_SIZE];
+        let mut wt: [Option<WatertightRay>; PACKET_SIZE] = [None; PACKET_SIZE];
+        let t = scene.triangle_bvh.traverse_interleaved::<false, _, _>(
+            v3,
+            rays,
+            invalid(rays),
+            #[inline(always)]
+            |i, start, count, t_max| {
+                let w = wt[i].get_or_insert_with(|| WatertightRay::new(&rays[i]));
+                scene.leaf_hit::<false>(w, start, count, t_max, &mut |k, h: PacketHit| {
+                    scene.prefetch_triangle_id(v3, k);
+                    best[i] = Some((k, h.b1, h.b2))
+                })
+            },
+            #[inline(always)]
+            |start| scene.prefetch_leaf(v3, start),
+        );
+        let mut hits = [None; PACKET_SIZE];
+        for (i, hit) in hits.iter_mut().enumerate() {
+            if rays[i].is_valid() {
+                let triangle = t[i].zip(best[i]).map(|(t, (k, b1, b2))| (k, t, b1, b2));
+                *hit = scene.nearest_hit(&rays[i], triangle);
+            }
+        }
+        hits
+    }
+}
+
+/// Whether each of eight rays that are not coherent is blocked, traced interleaved.
+pub(crate) struct OccludedInterleaved<'a> {
+    pub scene: &'a SceneGeometry,
+    pub rays: &'a [Ray; PACKET_SIZE],
+    pub v3: V3,
+}
+
+impl pulp::NullaryFnOnce for OccludedInterleaved<'_> {
+    type Output = [bool; PACKET_SIZE];
+
+    #[inline(always)]
+    fn call(self) -> Self::Output {
+        let Self { scene, rays, v3 } = self;
+        let mut wt: [Option<WatertightRay>; PACKET_SIZE] = [None; PACKET_SIZE];
+        let skip = invalid(rays);
+        let t = scene.triangle_bvh.traverse_interleaved::<true, _, _>(
+            v3,
+            rays,
+            skip,
+            #[inline(always)]
+            |i, start, count, t_max| {
+                let w = wt[i].get_or_insert_with(|| WatertightRay::new(&rays[i]));
+                scene.leaf_hit::<true>(w, start, count, t_max, &mut |_, _| {})
+            },
+            #[inline(always)]
+            |start| scene.prefetch_leaf(v3, start),
+        );
+        let mut blocked = [false; PACKET_SIZE];
+        for (i, b) in blocked.iter_mut().enumerate() {
+            *b = skip & (1 << i) == 0 && (t[i].is_some() || scene.sphere_occludes(&rays[i]));
+        }
+        blocked
+    }
+}
+
+/// Bit `i` set when ray `i` is invalid ([`Ray::is_valid`]): it hits nothing.
+#[inline(always)]
+fn invalid(rays: &[Ray; PACKET_SIZE]) -> u32 {
+    let mut skip = 0;
+    for (i, r) in rays.iter().enumerate() {
+        if !r.is_valid() {
+            skip |= 1 << i;
+        }
+    }
+    skip
 }

@@ -467,82 +467,214 @@ impl Bvh {
                 let node = &self.nodes[item.0 as usize];
                 let (mask, near) = slab.hit(node, t_max);
                 if mask != 0 {
-                    let a = mask.trailing_zeros() as usize;
-                    let rest = mask & (mask - 1);
-                    if rest == 0 {
-                        item = (node.child[a], node.count[a]);
-                        continue;
-                    }
-                    if rest & (rest - 1) == 0 {
-                        // Two children entered: push the farther.
-                        let b = rest.trailing_zeros() as usize;
-                        let (a, b) = if near[a] <= near[b] { (a, b) } else { (b, a) };
-                        stack[sp] = StackEntry::new(node.child[b], node.count[b], near[b]);
-                        sp += 1;
-                        item = (node.child[a], node.count[a]);
-                        continue;
-                    }
-                    if ANY_HIT {
-                        // Any hit will do: no order to keep, so no sort. Go to the nearest
-                        // (the likeliest to hold a hit), push the rest.
-                        let mut first = a;
-                        let mut m = rest;
-                        while m != 0 {
-                            let k = m.trailing_zeros() as usize;
-                            m &= m - 1;
-                            if near[k] < near[first] {
-                                first = k;
-                            }
-                        }
-                        let mut m = mask & !(1 << first);
-                        while m != 0 {
-                            let k = m.trailing_zeros() as usize;
-                            m &= m - 1;
-                            stack[sp] = StackEntry::new(node.child[k], node.count[k], near[k]);
-                            sp += 1;
-                        }
-                        item = (node.child[first], node.count[first]);
-                        continue;
-                    }
-                    // Three to eight: sort them by entry distance (insertion sort), push all
-                    // but the nearest, farthest first.
-                    let mut hits = [(0.0f32, 0usize); WIDTH];
-                    let mut n = 0;
-                    let mut m = mask;
-                    while m != 0 {
-                        let k = m.trailing_zeros() as usize;
-                        m &= m - 1;
-                        let mut j = n;
-                        while j > 0 && hits[j - 1].0 > near[k] {
-                            hits[j] = hits[j - 1];
-                            j -= 1;
-                        }
-                        hits[j] = (near[k], k);
-                        n += 1;
-                    }
-                    for &(t, k) in hits[1..n].iter().rev() {
-                        stack[sp] = StackEntry::new(node.child[k], node.count[k], t);
-                        sp += 1;
-                    }
-                    let k = hits[0].1;
-                    item = (node.child[k], node.count[k]);
+                    item = descend::<ANY_HIT>(node, mask, &near, stack, &mut sp);
                     continue;
                 }
             }
-            // Pop the next entry still in front of the closest hit.
-            loop {
-                if sp == 0 {
-                    return found;
-                }
-                sp -= 1;
-                let entry = stack[sp];
-                if entry.t() < t_max {
-                    item = entry.item();
-                    break;
-                }
+            match pop(stack, &mut sp, t_max) {
+                Some(next) => item = next,
+                None => return found,
             }
         }
     }
+
+    /// [`Bvh::traverse`] of eight rays at once, each on its own (the same visits, hits and
+    /// order as eight calls), interleaved: each ray takes one step (a node or a leaf) in
+    /// turn and asks the cache for what its next step reads (`prefetch_leaf(start)` for a
+    /// leaf). A ray that reaches a node or leaf not in cache waits for memory, hundreds of
+    /// cycles on a large mesh; interleaved, the wait overlaps with the other rays' steps
+    /// (memory-level parallelism, as a GPU gets from its many threads in flight), which
+    /// incoherent rays need as a packet cannot share their nodes.
+    ///
+    /// `leaf(ray, start, count, t_max)` is [`Bvh::traverse`]'s leaf test for ray `ray`.
+    /// Returns each ray's last accepted hit distance. Rays marked in `skip` are not traced
+    /// (`None`). Trees deeper than the small stack allows trace ray by ray.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub(crate) fn traverse_interleaved<const ANY_HIT: bool, F, P>(
+        &self,
+        v3: pulp::x86::V3,
+        rays: &[Ray; PACKET],
+        skip: u32,
+        mut leaf: F,
+        prefetch_leaf: P,
+    ) -> [Option<f32>; PACKET]
+    where
+        F: FnMut(usize, usize, usize, f32) -> Option<f32>,
+        P: Fn(usize),
+    {
+        use core::arch::x86_64::_MM_HINT_T0;
+        let mut found = [None; PACKET];
+        if self.nodes.is_empty() {
+            return found;
+        }
+        if self.stack_size > SMALL_STACK {
+            for (i, ray) in rays.iter().enumerate() {
+                if skip & (1 << i) == 0 {
+                    let slab = Avx2SlabRay::new(ray, v3);
+                    found[i] = self
+                        .traverse_box::<ANY_HIT, _>(slab, ray.t_max, |s, c, t| leaf(i, s, c, t));
+                }
+            }
+            return found;
+        }
+        let new = |i: usize| Avx2SlabRay::new(&rays[i], v3);
+        let slabs = [
+            new(0),
+            new(1),
+            new(2),
+            new(3),
+            new(4),
+            new(5),
+            new(6),
+            new(7),
+        ];
+        let mut t_max = rays.each_ref().map(|r| r.t_max);
+        let mut stacks = [[StackEntry::ZERO; SMALL_STACK]; PACKET];
+        let mut sp = [0usize; PACKET];
+        let mut item = [(0u32, 0u32); PACKET];
+        let mut active = !skip & ((1 << PACKET) - 1);
+        while active != 0 {
+            let mut lanes = active;
+            while lanes != 0 {
+                let i = lanes.trailing_zeros() as usize;
+                lanes &= lanes - 1;
+                let (index, count) = item[i];
+                let next = if count > 0 {
+                    match leaf(i, index as usize, count as usize, t_max[i]) {
+                        Some(t) if ANY_HIT => {
+                            found[i] = Some(t);
+                            None
+                        }
+                        Some(t) => {
+                            found[i] = Some(t);
+                            t_max[i] = t;
+                            pop(&stacks[i], &mut sp[i], t_max[i])
+                        }
+                        None => pop(&stacks[i], &mut sp[i], t_max[i]),
+                    }
+                } else {
+                    let node = &self.nodes[index as usize];
+                    let (mask, near) = slabs[i].hit(node, t_max[i]);
+                    if mask != 0 {
+                        Some(descend::<ANY_HIT>(
+                            node,
+                            mask,
+                            &near,
+                            &mut stacks[i],
+                            &mut sp[i],
+                        ))
+                    } else {
+                        pop(&stacks[i], &mut sp[i], t_max[i])
+                    }
+                };
+                match next {
+                    Some(next) => {
+                        item[i] = next;
+                        if next.1 > 0 {
+                            prefetch_leaf(next.0 as usize);
+                        } else {
+                            // All four lines: the planes, then the children the descent reads.
+                            let node = &self.nodes[next.0 as usize];
+                            for row in &node.planes {
+                                v3.sse._mm_prefetch::<_MM_HINT_T0>(row.as_ptr().cast());
+                            }
+                            v3.sse
+                                ._mm_prefetch::<_MM_HINT_T0>(node.child.as_ptr().cast());
+                        }
+                    }
+                    None => active &= !(1 << i),
+                }
+            }
+        }
+        found
+    }
+}
+
+/// Rays traced together by [`Bvh::traverse_interleaved`].
+#[cfg(target_arch = "x86_64")]
+const PACKET: usize = crate::PACKET_SIZE;
+
+/// The next item after a node whose children in `mask` (≠ 0) the ray enters at distances
+/// `near`: the nearest, with the others pushed farthest first (without `ANY_HIT`), or
+/// pushed unsorted after the nearest (with it, any hit will do).
+#[inline(always)]
+fn descend<const ANY_HIT: bool>(
+    node: &Node,
+    mask: u32,
+    near: &[f32; WIDTH],
+    stack: &mut [StackEntry],
+    sp: &mut usize,
+) -> (u32, u32) {
+    let a = mask.trailing_zeros() as usize;
+    let rest = mask & (mask - 1);
+    if rest == 0 {
+        return (node.child[a], node.count[a]);
+    }
+    if rest & (rest - 1) == 0 {
+        // Two children entered: push the farther.
+        let b = rest.trailing_zeros() as usize;
+        let (a, b) = if near[a] <= near[b] { (a, b) } else { (b, a) };
+        stack[*sp] = StackEntry::new(node.child[b], node.count[b], near[b]);
+        *sp += 1;
+        return (node.child[a], node.count[a]);
+    }
+    if ANY_HIT {
+        // Any hit will do: no order to keep, so no sort. Go to the nearest (the likeliest
+        // to hold a hit), push the rest.
+        let mut first = a;
+        let mut m = rest;
+        while m != 0 {
+            let k = m.trailing_zeros() as usize;
+            m &= m - 1;
+            if near[k] < near[first] {
+                first = k;
+            }
+        }
+        let mut m = mask & !(1 << first);
+        while m != 0 {
+            let k = m.trailing_zeros() as usize;
+            m &= m - 1;
+            stack[*sp] = StackEntry::new(node.child[k], node.count[k], near[k]);
+            *sp += 1;
+        }
+        return (node.child[first], node.count[first]);
+    }
+    // Three to eight: sort them by entry distance (insertion sort), push all but the
+    // nearest, farthest first.
+    let mut hits = [(0.0f32, 0usize); WIDTH];
+    let mut n = 0;
+    let mut m = mask;
+    while m != 0 {
+        let k = m.trailing_zeros() as usize;
+        m &= m - 1;
+        let mut j = n;
+        while j > 0 && hits[j - 1].0 > near[k] {
+            hits[j] = hits[j - 1];
+            j -= 1;
+        }
+        hits[j] = (near[k], k);
+        n += 1;
+    }
+    for &(t, k) in hits[1..n].iter().rev() {
+        stack[*sp] = StackEntry::new(node.child[k], node.count[k], t);
+        *sp += 1;
+    }
+    let k = hits[0].1;
+    (node.child[k], node.count[k])
+}
+
+/// Pops the next stack entry still in front of the closest hit (`t_max`), if any.
+#[inline(always)]
+fn pop(stack: &[StackEntry], sp: &mut usize, t_max: f32) -> Option<(u32, u32)> {
+    while *sp > 0 {
+        *sp -= 1;
+        let entry = stack[*sp];
+        if entry.t() < t_max {
+            return Some(entry.item());
+        }
+    }
+    None
 }
 
 #[cfg(test)]
@@ -946,6 +1078,10 @@ mod tests {
             vec![crate::Shape::Mesh(mesh), crate::Shape::Sphere(sphere)],
         ] {
             let scene = crate::SceneGeometry::new(shapes).expect("scene builds");
+            // Incoherent packets trace interleaved on large scenes only: force it here.
+            assert!(!scene.interleave);
+            let mut interleaved = scene.clone();
+            interleaved.interleave = true;
             let mut packets = Vec::new();
             let eye = Vec3A::new(0.2, 0.4, 4.0);
             for y in 0..48 {
@@ -968,13 +1104,24 @@ mod tests {
                     Ray::infinite(2.5 * rng.signed(), rng.signed())
                 }));
             }
+            // Invalid rays (zero direction, NaN origin, t_max 0) hit nothing, in coherent
+            // and incoherent packets alike.
+            for k in [0, packets.len() - 1] {
+                let mut rays = packets[k];
+                rays[2].dir = Vec3A::ZERO;
+                rays[5].origin.x = f32::NAN;
+                rays[6].t_max = 0.0;
+                packets.push(rays);
+            }
             let mut coherent = 0;
             let mut hits = 0;
             for rays in &packets {
                 let single = rays.each_ref().map(|r| scene.intersect(r));
                 assert_eq!(scene.intersect_packet(rays), single, "{rays:?}");
+                assert_eq!(interleaved.intersect_packet(rays), single, "{rays:?}");
                 let blocked = rays.each_ref().map(|r| scene.occluded(r));
                 assert_eq!(scene.occluded_packet(rays), blocked, "{rays:?}");
+                assert_eq!(interleaved.occluded_packet(rays), blocked, "{rays:?}");
                 hits += single.iter().flatten().count();
                 // The same rays cut off at and just past each one's hit.
                 let cut = std::array::from_fn(|i| {
@@ -986,6 +1133,7 @@ mod tests {
                 });
                 let blocked = cut.each_ref().map(|r| scene.occluded(r));
                 assert_eq!(scene.occluded_packet(&cut), blocked, "{cut:?}");
+                assert_eq!(interleaved.occluded_packet(&cut), blocked, "{cut:?}");
                 let dirs = rays.map(|r| r.dir);
                 let same_signs = dirs
                     .iter()

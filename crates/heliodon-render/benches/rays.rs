@@ -5,13 +5,15 @@
 //! bunny, then per bunny a table of M rays/s for primary rays (1024² pinhole camera) and
 //! random rays (2²⁰, from random points on the bounding sphere to random points inside
 //! it), nearest hit and any hit, on the rayon pool's threads (`RAYON_NUM_THREADS`; 2 on the
-//! project's machine) and on one.
+//! project's machine) and on one; on the pool's threads also in packets of eight consecutive
+//! rays (`SceneGeometry::intersect_packet` / `occluded_packet`), as Mitsuba hands Embree its
+//! rays (`rtcIntersect8` on AVX2).
 //!
 //! The peer: when a Python with Mitsuba 3 is found (`MITSUBA_PYTHON`, else the venv
 //! `bench/mitsuba/.venv` that bench/mitsuba/env.sh makes), the bench starts
 //! bench/mitsuba/rays_peer.py, hands it the very same rays (written to a temporary file)
 //! and times the two alternately: per ray kind one untimed pass each (Dr.Jit compiles its
-//! kernel), then [`ROUNDS`] rounds of one heliodon pass and one Mitsuba pass; the table
+//! kernel), then [`ROUNDS`] rounds of heliodon's two passes and one Mitsuba pass; the table
 //! shows the medians and their ratio, and the load average before and after. Mitsuba's
 //! nearest hit is `ray_intersect_preliminary` (Embree's t and primitive), heliodon's
 //! `SceneGeometry::intersect` (which also fills in the hit point, normals and uv); any hit
@@ -29,7 +31,8 @@
 //! callgrind_annotate --inclusive=yes --show=Ir,D1mr,DLmr callgrind.out.*
 //! ```
 //!
-//! gives instructions and simulated L1 and L2 misses per set, which the load does not change.
+//! gives instructions and simulated L1 and L2 misses per set, which the load does not change;
+//! `HELIODON_RAYS_BATCH=packets` traces the sets in packets of eight instead.
 //!
 //! The box tests run with the widest instruction set the CPU has
 //! ([`heliodon_render::Isa::detect`]: one 256-bit AVX2 test per 8-wide node on most

@@ -12,9 +12,10 @@ use heliodon_image::RgbImage;
 
 use crate::film::{assemble, PixelSums, RadianceSums, RenderOutput};
 use crate::filter::FilterSampler;
-use crate::geometry::Ray;
-use crate::integrator::{CameraSample, FirstHit, PathSampler, RenderScene, RenderSettings};
+use crate::geometry::{Hit, Ray};
+use crate::integrator::{PathSampler, RenderScene, RenderSettings};
 use crate::rng::{Dimension, Rng};
+use crate::PACKET_SIZE;
 
 /// Adaptive sampling: every pixel takes `batch` samples at a time, up to the settings'
 /// `spp`, and stops once its mean is known well enough: the standard error of its mean
@@ -97,18 +98,33 @@ fn render_pixels(
                 let mut n = 0u32;
                 while n < spp {
                     let end = (n + batch).min(spp);
-                    for sample in n..end {
-                        let (seen, first, weight) = pixel_sample(
-                            scene,
-                            settings,
-                            &filter,
-                            [x, y],
-                            (pixel, visibility),
-                            sample,
-                        );
+                    let mut add = |(ray, mut sampler, weight): (Ray, PathSampler, f32),
+                                   hit: Option<Hit>| {
+                        let (seen, first) = scene.camera_sample(ray, hit, &mut sampler, settings);
                         if !sums.add(seen, first, weight) {
                             discarded += 1;
                         }
+                    };
+                    let start =
+                        |k| pixel_ray(scene, settings, &filter, [x, y], (pixel, visibility), k);
+                    let mut sample = n;
+                    // A pixel's camera rays share their origin and nearly their direction:
+                    // eight at a time, they trace as one packet (the same hits).
+                    while sample + PACKET_SIZE as u32 <= end {
+                        let starts: [_; PACKET_SIZE] =
+                            std::array::from_fn(|i| start(sample + i as u32));
+                        let hits = scene
+                            .geometry
+                            .intersect_packet(&starts.each_ref().map(|s| s.0));
+                        for (s, hit) in starts.into_iter().zip(hits) {
+                            add(s, hit);
+                        }
+                        sample += PACKET_SIZE as u32;
+                    }
+                    for k in sample..end {
+                        let s = start(k);
+                        let hit = scene.geometry.intersect(&s.0);
+                        add(s, hit);
                     }
                     n = end;
                     if let Some(a) = adaptive {
@@ -162,20 +178,20 @@ fn probe_pixel(
     scene.probe_visibility(&Ray::infinite(scene.camera.origin(), dir), settings, pixel)
 }
 
-/// Sample `sample` of pixel `[x, y]` (index `pixel`, probed `visibility`): what it saw, its
-/// first hit and its reconstruction filter's weight. Its random stream depends on the seed, the pixel and
-/// the sample's index only, not on how many samples the pixel takes
+/// Sample `sample` of pixel `[x, y]` (index `pixel`, probed `visibility`): its camera ray,
+/// its path sampler and its reconstruction filter's weight. Its random stream depends on the
+/// seed, the pixel and the sample's index only, not on how many samples the pixel takes
 /// ([`Rng::for_pixel_sample`]), so sample `k` is the same in a batch render and in the
 /// `k`-th progressive pass.
 #[inline]
-fn pixel_sample(
+fn pixel_ray(
     scene: &RenderScene,
     settings: &RenderSettings,
     filter: &FilterSampler,
     [x, y]: [u32; 2],
     (pixel, visibility): (u64, f32),
     sample: u32,
-) -> (CameraSample, Option<FirstHit>, f32) {
+) -> (Ray, PathSampler, f32) {
     let (w, h) = (settings.width.max(1), settings.height.max(1));
     let mut rng = Rng::for_pixel_sample(settings.seed, pixel, u64::from(sample));
     let ([dx, dy], weight) = filter.sample(rng.get_2d(Dimension::FILTER));
@@ -183,11 +199,9 @@ fn pixel_sample(
         (x as f32 + 0.5 + dx) / w as f32,
         (y as f32 + 0.5 + dy) / h as f32,
     );
-    let ray = Ray::infinite(scene.camera.origin(), dir);
     let mut sampler = PathSampler::new(rng);
     sampler.visibility = visibility;
-    let (seen, first) = scene.camera_sample(ray, &mut sampler, settings);
-    (seen, first, weight)
+    (Ray::infinite(scene.camera.origin(), dir), sampler, weight)
 }
 
 /// A render taken one sample per pixel at a time (an interactive viewer's passes): pass
@@ -272,7 +286,7 @@ impl ProgressiveFilm {
                     if sample == 0 {
                         *visibility = probe_pixel(scene, &settings, [x, y], pixel);
                     }
-                    let (seen, _, weight) = pixel_sample(
+                    let (ray, mut sampler, weight) = pixel_ray(
                         scene,
                         &settings,
                         &filter,
@@ -280,6 +294,8 @@ impl ProgressiveFilm {
                         (pixel, *visibility),
                         sample,
                     );
+                    let hit = scene.geometry.intersect(&ray);
+                    let (seen, _) = scene.camera_sample(ray, hit, &mut sampler, &settings);
                     if sums.add(seen, weight).is_none() {
                         lost += 1;
                     }

@@ -892,15 +892,16 @@ impl RenderScene {
         self.light_sample_contribution(s, &ls, &light_only)
     }
 
-    /// One camera sample: what it saw, and the first surface it hit (for the film's
-    /// albedo, normal and depth layers).
+    /// One camera sample, given its camera ray's nearest hit `hit`
+    /// (`self.geometry.intersect(&ray)`, or the same from a packet): what it saw, and the
+    /// first surface it hit (for the film's albedo, normal and depth layers).
     pub(crate) fn camera_sample(
         &self,
         ray: Ray,
+        hit: Option<Hit>,
         sampler: &mut PathSampler,
         settings: &RenderSettings,
     ) -> (CameraSample, Option<FirstHit>) {
-        let hit = self.geometry.intersect(&ray);
         let first = hit.as_ref().map(|h| FirstHit {
             albedo: self.materials[h.shape as usize].albedo(),
             normal: if h.shading_normal.dot(ray.dir) > 0.0 {

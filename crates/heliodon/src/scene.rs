@@ -749,7 +749,9 @@ azimuth_deg = 120
         assert!(scene.has_holdout());
         let settings = scene.settings(&RenderOptions::default()).unwrap();
         let mut film = ProgressiveFilm::new(&settings);
-        for n in 1..=6u32 {
+        // Up to 9 samples: the batch render traces a pixel's camera rays eight at a time as
+        // a packet, the passes one at a time.
+        for n in 1..=9u32 {
             assert!(scene.render_progressive_pass(&mut film, &|| false).unwrap());
             assert_eq!(film.samples(), n);
             let batch = scene

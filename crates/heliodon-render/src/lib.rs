@@ -108,7 +108,7 @@ pub struct SceneGeometry {
 
 /// Size of the triangle BVH and triangles beyond which incoherent packets are traced
 /// interleaved: above the 0.5–2 MiB L2 cache of one core of current x86-64 CPUs, where
-/// rays wait for memory. Below it interleaving has no waits to hide and costs 5–10 % (the
+/// rays wait for memory. Below it interleaving has no waits to hide and cost up to 7 % (the
 /// 3.7k-triangle bunny of benches/rays.rs, 0.24 MiB).
 const INTERLEAVE_BYTES: usize = 1 << 20;
 
@@ -288,10 +288,12 @@ impl SceneGeometry {
 
     /// [`SceneGeometry::intersect`] of eight rays at once: the same hits, bit for bit.
     ///
-    /// Rays whose directions share their signs and dominant axis (a camera's neighbouring
-    /// pixels, rays towards one light) are traced as one packet where the CPU has AVX2
-    /// ([`Isa`]): each BVH node is fetched and tested once for all eight, which is faster
-    /// when they visit much the same nodes. Other rays are traced one by one.
+    /// Where the CPU has AVX2 ([`Isa`]), rays whose directions share their signs and
+    /// dominant axis (a camera's neighbouring pixels, rays towards one light) are traced as
+    /// one packet: each BVH node is fetched and tested once for all eight, which is faster
+    /// when they visit much the same nodes. Other rays, on a scene of more than 1 MiB of
+    /// nodes and triangles, are traced interleaved (each takes a step in turn, and their
+    /// waits for memory overlap); otherwise, and without AVX2, one by one.
     pub fn intersect_packet(&self, rays: &[Ray; PACKET_SIZE]) -> [Option<Hit>; PACKET_SIZE] {
         #[cfg(target_arch = "x86_64")]
         if let Isa::Avx2(v3) = self.triangle_bvh.isa() {

@@ -7,7 +7,7 @@ use pulp::x86::V3;
 
 use crate::bvh::isa::{Avx8, F8};
 use crate::bvh::packet::PacketSlab;
-use crate::geometry::ray_packet::{PacketRays, WatertightPacket};
+use crate::geometry::ray_packet::{PacketHits, PacketRays, WatertightPacket};
 use crate::geometry::triangle::{PacketHit, WatertightRay, LANES};
 use crate::{Hit, Ray, SceneGeometry, PACKET_SIZE};
 
@@ -20,6 +20,27 @@ fn packet_setup(v3: V3, rays: &[Ray; PACKET_SIZE]) -> Option<(PacketSlab, Watert
     let slab = PacketSlab::new(Avx8(v3), &lanes)?;
     let watertight = WatertightPacket::new(v3, &lanes)?;
     Some((slab, watertight, lanes.t_max))
+}
+
+/// A coherent packet's leaf test: each triangle of the leaf at slots `start..start + count`
+/// against the eight rays, in slot order; `on_hit(slot, hits, t_max)` takes a triangle's
+/// hits and lowers the `t_max` lanes of the rays it hit.
+#[inline(always)]
+fn packet_leaf(
+    scene: &SceneGeometry,
+    watertight: &WatertightPacket,
+    (start, count): (usize, usize),
+    t_max: &mut F8,
+    mut on_hit: impl FnMut(usize, &PacketHits, &mut F8),
+) {
+    for first in (start..start + count).step_by(LANES) {
+        let packet = &scene.packets[first / LANES];
+        for lane in 0..(start + count - first).min(LANES) {
+            if let Some(h) = watertight.intersect(packet, lane, *t_max) {
+                on_hit(first + lane, &h, t_max);
+            }
+        }
+    }
 }
 
 /// The nearest hits of eight coherent rays.
@@ -47,12 +68,13 @@ impl pulp::NullaryFnOnce for Nearest<'_> {
             t_max,
             #[inline(always)]
             |start, count, t_max: &mut F8| {
-                for first in (start..start + count).step_by(LANES) {
-                    let packet = &scene.packets[first / LANES];
-                    for lane in 0..(start + count - first).min(LANES) {
-                        let Some(h) = watertight.intersect(packet, lane, *t_max) else {
-                            continue;
-                        };
+                packet_leaf(
+                    scene,
+                    &watertight,
+                    (start, count),
+                    t_max,
+                    #[inline(always)]
+                    |k, h, t_max| {
                         *t_max = x8.select(*t_max, h.t, h.hit);
                         b1 = x8.select(b1, h.b1, h.hit);
                         b2 = x8.select(b2, h.b2, h.hit);
@@ -60,10 +82,10 @@ impl pulp::NullaryFnOnce for Nearest<'_> {
                         while m != 0 {
                             let i = m.trailing_zeros() as usize;
                             m &= m - 1;
-                            slot[i] = first + lane;
+                            slot[i] = k;
                         }
-                    }
-                }
+                    },
+                )
             },
         );
         let (t, b1, b2): ([f32; PACKET_SIZE], [f32; PACKET_SIZE], [f32; PACKET_SIZE]) =
@@ -99,14 +121,14 @@ impl pulp::NullaryFnOnce for Occluded<'_> {
             t_max,
             #[inline(always)]
             |start, count, t_max: &mut F8| {
-                for first in (start..start + count).step_by(LANES) {
-                    let packet = &scene.packets[first / LANES];
-                    for lane in 0..(start + count - first).min(LANES) {
-                        if let Some(h) = watertight.intersect(packet, lane, *t_max) {
-                            *t_max = x8.select(*t_max, done, h.hit);
-                        }
-                    }
-                }
+                packet_leaf(
+                    scene,
+                    &watertight,
+                    (start, count),
+                    t_max,
+                    #[inline(always)]
+                    |_, h, t_max| *t_max = x8.select(*t_max, done, h.hit),
+                )
             },
         );
         // Rays still active (t_max > 0) found no triangle.

@@ -297,19 +297,23 @@ impl SceneGeometry {
     pub fn intersect_packet(&self, rays: &[Ray; PACKET_SIZE]) -> [Option<Hit>; PACKET_SIZE] {
         #[cfg(target_arch = "x86_64")]
         if let Isa::Avx2(v3) = self.triangle_bvh.isa() {
-            if let Some(hits) = v3.vectorize(packet::Nearest {
+            let mut hits = [None; PACKET_SIZE];
+            if v3.vectorize(packet::Nearest {
                 scene: self,
                 rays,
+                hits: &mut hits,
                 v3,
             }) {
                 return hits;
             }
             if self.interleave {
-                return v3.vectorize(packet::NearestInterleaved {
+                v3.vectorize(packet::NearestInterleaved {
                     scene: self,
                     rays,
+                    hits: &mut hits,
                     v3,
                 });
+                return hits;
             }
         }
         rays.each_ref().map(|r| self.intersect(r))

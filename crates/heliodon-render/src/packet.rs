@@ -43,21 +43,31 @@ fn packet_leaf(
     }
 }
 
-/// The nearest hits of eight coherent rays.
+/// The nearest hits of eight coherent rays, written to `hits` (in place: the array is large
+/// to return through `vectorize`); `false` when the rays are not coherent (nothing
+/// written).
 pub(crate) struct Nearest<'a> {
     pub scene: &'a SceneGeometry,
     pub rays: &'a [Ray; PACKET_SIZE],
+    pub hits: &'a mut [Option<Hit>; PACKET_SIZE],
     pub v3: V3,
 }
 
 impl pulp::NullaryFnOnce for Nearest<'_> {
-    type Output = Option<[Option<Hit>; PACKET_SIZE]>;
+    type Output = bool;
 
     #[inline(always)]
-    fn call(self) -> Self::Output {
-        let Self { scene, rays, v3 } = self;
+    fn call(self) -> bool {
+        let Self {
+            scene,
+            rays,
+            hits,
+            v3,
+        } = self;
         let x8 = Avx8(v3);
-        let (slab, watertight, t_max) = packet_setup(v3, rays)?;
+        let Some((slab, watertight, t_max)) = packet_setup(v3, rays) else {
+            return false;
+        };
         // Per ray: the triangle slot hit, and its barycentrics.
         let mut slot = [usize::MAX; PACKET_SIZE];
         let mut b1 = x8.zero();
@@ -90,12 +100,11 @@ impl pulp::NullaryFnOnce for Nearest<'_> {
         );
         let (t, b1, b2): ([f32; PACKET_SIZE], [f32; PACKET_SIZE], [f32; PACKET_SIZE]) =
             (pulp::cast(t), pulp::cast(b1), pulp::cast(b2));
-        let mut hits = [None; PACKET_SIZE];
         for (i, hit) in hits.iter_mut().enumerate() {
             let triangle = (slot[i] != usize::MAX).then_some((slot[i], t[i], b1[i], b2[i]));
             *hit = scene.nearest_hit(&rays[i], triangle);
         }
-        Some(hits)
+        true
     }
 }
 
@@ -144,19 +153,25 @@ impl pulp::NullaryFnOnce for Occluded<'_> {
 }
 
 /// The nearest hits of eight rays that are not coherent, traced interleaved
-/// ([`Bvh::traverse_interleaved`](crate::Bvh)).
+/// ([`Bvh::traverse_interleaved`](crate::Bvh)), written to `hits`.
 pub(crate) struct NearestInterleaved<'a> {
     pub scene: &'a SceneGeometry,
     pub rays: &'a [Ray; PACKET_SIZE],
+    pub hits: &'a mut [Option<Hit>; PACKET_SIZE],
     pub v3: V3,
 }
 
 impl pulp::NullaryFnOnce for NearestInterleaved<'_> {
-    type Output = [Option<Hit>; PACKET_SIZE];
+    type Output = ();
 
     #[inline(always)]
-    fn call(self) -> Self::Output {
-        let Self { scene, rays, v3 } = self;
+    fn call(self) {
+        let Self {
+            scene,
+            rays,
+            hits,
+            v3,
+        } = self;
         let mut best: [Option<(usize, f32, f32)>; PACKET_SIZE] = [None; PACKET_SIZE];
         let mut wt: [Option<WatertightRay>; PACKET_SIZE] = [None; PACKET_SIZE];
         let t = scene.triangle_bvh.traverse_interleaved::<false, _, _>(
@@ -174,14 +189,14 @@ impl pulp::NullaryFnOnce for NearestInterleaved<'_> {
             #[inline(always)]
             |start| scene.prefetch_leaf(v3, start),
         );
-        let mut hits = [None; PACKET_SIZE];
         for (i, hit) in hits.iter_mut().enumerate() {
-            if rays[i].is_valid() {
+            *hit = if rays[i].is_valid() {
                 let triangle = t[i].zip(best[i]).map(|(t, (k, b1, b2))| (k, t, b1, b2));
-                *hit = scene.nearest_hit(&rays[i], triangle);
-            }
+                scene.nearest_hit(&rays[i], triangle)
+            } else {
+                None
+            };
         }
-        hits
     }
 }
 

@@ -22,25 +22,59 @@ fn packet_setup(v3: V3, rays: &[Ray; PACKET_SIZE]) -> Option<(PacketSlab, Watert
     Some((slab, watertight, lanes.t_max))
 }
 
-/// A coherent packet's leaf test: each triangle of the leaf at slots `start..start + count`
-/// against the eight rays, in slot order; `on_hit(slot, hits, t_max)` takes a triangle's
-/// hits and lowers the `t_max` lanes of the rays it hit.
+/// Traces a coherent packet through the triangle BVH ([`Bvh::traverse_packet`](crate::Bvh)),
+/// testing each leaf's triangles one at a time against the eight rays, in slot order:
+/// `on_hit(slot, hits, t_max)` takes a triangle's hits and lowers the `t_max` lanes of the
+/// rays it hit. Returns the final `t_max` lanes.
 #[inline(always)]
-fn packet_leaf(
+fn trace_coherent<const ANY_HIT: bool>(
+    v3: V3,
     scene: &SceneGeometry,
-    watertight: &WatertightPacket,
-    (start, count): (usize, usize),
-    t_max: &mut F8,
+    (slab, watertight, t_max): (PacketSlab, WatertightPacket, F8),
     mut on_hit: impl FnMut(usize, &PacketHits, &mut F8),
-) {
-    for first in (start..start + count).step_by(LANES) {
-        let packet = &scene.packets[first / LANES];
-        for lane in 0..(start + count - first).min(LANES) {
-            if let Some(h) = watertight.intersect(packet, lane, *t_max) {
-                on_hit(first + lane, &h, t_max);
+) -> F8 {
+    scene.triangle_bvh.traverse_packet::<ANY_HIT, _>(
+        v3,
+        &slab,
+        t_max,
+        #[inline(always)]
+        |start, count, t_max: &mut F8| {
+            for first in (start..start + count).step_by(LANES) {
+                let packet = &scene.packets[first / LANES];
+                for lane in 0..(start + count - first).min(LANES) {
+                    if let Some(h) = watertight.intersect(packet, lane, *t_max) {
+                        on_hit(first + lane, &h, t_max);
+                    }
+                }
             }
-        }
-    }
+        },
+    )
+}
+
+/// Traces eight rays interleaved through the triangle BVH
+/// ([`Bvh::traverse_interleaved`](crate::Bvh)), each with its own watertight test set up
+/// at its first leaf: `on_hit(ray, slot, hit)` is called for each hit a ray accepts. Rays
+/// that are not valid are skipped. Returns each ray's last hit distance.
+#[inline(always)]
+fn trace_interleaved<const ANY_HIT: bool>(
+    v3: V3,
+    scene: &SceneGeometry,
+    rays: &[Ray; PACKET_SIZE],
+    mut on_hit: impl FnMut(usize, usize, PacketHit),
+) -> [Option<f32>; PACKET_SIZE] {
+    let mut wt: [Option<WatertightRay>; PACKET_SIZE] = [None; PACKET_SIZE];
+    scene.triangle_bvh.traverse_interleaved::<ANY_HIT, _, _>(
+        v3,
+        rays,
+        invalid(rays),
+        #[inline(always)]
+        |i, start, count, t_max| {
+            let w = wt[i].get_or_insert_with(|| WatertightRay::new(&rays[i]));
+            scene.leaf_hit::<ANY_HIT>(w, start, count, t_max, &mut |k, h| on_hit(i, k, h))
+        },
+        #[inline(always)]
+        |start| scene.prefetch_leaf(v3, start),
+    )
 }
 
 /// The nearest hits of eight coherent rays, written to `hits` (in place: the array is large
@@ -65,37 +99,28 @@ impl pulp::NullaryFnOnce for Nearest<'_> {
             v3,
         } = self;
         let x8 = Avx8(v3);
-        let Some((slab, watertight, t_max)) = packet_setup(v3, rays) else {
+        let Some(setup) = packet_setup(v3, rays) else {
             return false;
         };
         // Per ray: the triangle slot hit, and its barycentrics.
         let mut slot = [usize::MAX; PACKET_SIZE];
         let mut b1 = x8.zero();
         let mut b2 = x8.zero();
-        let t = scene.triangle_bvh.traverse_packet::<false, _>(
+        let t = trace_coherent::<false>(
             v3,
-            &slab,
-            t_max,
+            scene,
+            setup,
             #[inline(always)]
-            |start, count, t_max: &mut F8| {
-                packet_leaf(
-                    scene,
-                    &watertight,
-                    (start, count),
-                    t_max,
-                    #[inline(always)]
-                    |k, h, t_max| {
-                        *t_max = x8.select(*t_max, h.t, h.hit);
-                        b1 = x8.select(b1, h.b1, h.hit);
-                        b2 = x8.select(b2, h.b2, h.hit);
-                        let mut m = x8.bits(h.hit);
-                        while m != 0 {
-                            let i = m.trailing_zeros() as usize;
-                            m &= m - 1;
-                            slot[i] = k;
-                        }
-                    },
-                )
+            |k, h, t_max| {
+                *t_max = x8.select(*t_max, h.t, h.hit);
+                b1 = x8.select(b1, h.b1, h.hit);
+                b2 = x8.select(b2, h.b2, h.hit);
+                let mut m = x8.bits(h.hit);
+                while m != 0 {
+                    let i = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    slot[i] = k;
+                }
             },
         );
         let (t, b1, b2): ([f32; PACKET_SIZE], [f32; PACKET_SIZE], [f32; PACKET_SIZE]) =
@@ -122,23 +147,14 @@ impl pulp::NullaryFnOnce for Occluded<'_> {
     fn call(self) -> Self::Output {
         let Self { scene, rays, v3 } = self;
         let x8 = Avx8(v3);
-        let (slab, watertight, t_max) = packet_setup(v3, rays)?;
+        let setup = packet_setup(v3, rays)?;
         let done = x8.splat(f32::NEG_INFINITY);
-        let t = scene.triangle_bvh.traverse_packet::<true, _>(
+        let t = trace_coherent::<true>(
             v3,
-            &slab,
-            t_max,
+            scene,
+            setup,
             #[inline(always)]
-            |start, count, t_max: &mut F8| {
-                packet_leaf(
-                    scene,
-                    &watertight,
-                    (start, count),
-                    t_max,
-                    #[inline(always)]
-                    |_, h, t_max| *t_max = x8.select(*t_max, done, h.hit),
-                )
-            },
+            |_, h, t_max| *t_max = x8.select(*t_max, done, h.hit),
         );
         // Rays still active (t_max > 0) found no triangle.
         let open = x8.bits(x8.gt(t, x8.zero()));
@@ -173,21 +189,15 @@ impl pulp::NullaryFnOnce for NearestInterleaved<'_> {
             v3,
         } = self;
         let mut best: [Option<(usize, f32, f32)>; PACKET_SIZE] = [None; PACKET_SIZE];
-        let mut wt: [Option<WatertightRay>; PACKET_SIZE] = [None; PACKET_SIZE];
-        let t = scene.triangle_bvh.traverse_interleaved::<false, _, _>(
+        let t = trace_interleaved::<false>(
             v3,
+            scene,
             rays,
-            invalid(rays),
             #[inline(always)]
-            |i, start, count, t_max| {
-                let w = wt[i].get_or_insert_with(|| WatertightRay::new(&rays[i]));
-                scene.leaf_hit::<false>(w, start, count, t_max, &mut |k, h: PacketHit| {
-                    scene.prefetch_triangle_id(v3, k);
-                    best[i] = Some((k, h.b1, h.b2))
-                })
+            |i, k, h| {
+                scene.prefetch_triangle_id(v3, k);
+                best[i] = Some((k, h.b1, h.b2));
             },
-            #[inline(always)]
-            |start| scene.prefetch_leaf(v3, start),
         );
         for (i, hit) in hits.iter_mut().enumerate() {
             *hit = if rays[i].is_valid() {
@@ -213,23 +223,10 @@ impl pulp::NullaryFnOnce for OccludedInterleaved<'_> {
     #[inline(always)]
     fn call(self) -> Self::Output {
         let Self { scene, rays, v3 } = self;
-        let mut wt: [Option<WatertightRay>; PACKET_SIZE] = [None; PACKET_SIZE];
-        let skip = invalid(rays);
-        let t = scene.triangle_bvh.traverse_interleaved::<true, _, _>(
-            v3,
-            rays,
-            skip,
-            #[inline(always)]
-            |i, start, count, t_max| {
-                let w = wt[i].get_or_insert_with(|| WatertightRay::new(&rays[i]));
-                scene.leaf_hit::<true>(w, start, count, t_max, &mut |_, _| {})
-            },
-            #[inline(always)]
-            |start| scene.prefetch_leaf(v3, start),
-        );
+        let t = trace_interleaved::<true>(v3, scene, rays, |_, _, _| {});
         let mut blocked = [false; PACKET_SIZE];
         for (i, b) in blocked.iter_mut().enumerate() {
-            *b = skip & (1 << i) == 0 && (t[i].is_some() || scene.sphere_occludes(&rays[i]));
+            *b = rays[i].is_valid() && (t[i].is_some() || scene.sphere_occludes(&rays[i]));
         }
         blocked
     }

@@ -1,7 +1,7 @@
 //! The path tracer: unidirectional path tracing with next-event estimation towards the sun
 //! disk and the environment, multiple importance sampling (Veach & Guibas 1995, power
 //! heuristic) between light and BSDF sampling, a control variate for the environment's light
-//! at level diffuse surfaces the camera sees ([`RenderScene::control_variate`]), Russian
+//! at level diffuse surfaces the camera sees (`RenderScene::control_variate`), Russian
 //! roulette, and holdout (shadow-catcher) surfaces that insert synthetic objects into a
 //! photographed environment.
 //!

@@ -103,6 +103,7 @@ pub struct SceneGeometry {
     spheres: Vec<(Sphere, u32)>,
     /// Whether the triangle BVH and its triangles are larger than [`INTERLEAVE_BYTES`], so
     /// that incoherent packets trace interleaved ([`SceneGeometry::intersect_packet`]).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     interleave: bool,
 }
 

@@ -20,6 +20,11 @@
 //! children are visited nearest first (only the hit ones are sorted). The structure is
 //! immutable after the build and `Sync`: any number of threads may trace through one `Bvh`
 //! at once.
+//!
+//! Eight rays at once (x86-64 with AVX2, [`crate::SceneGeometry::intersect_packet`]):
+//! coherent ones traverse together, one per lane (`bvh/packet.rs`); incoherent ones step in
+//! turn with prefetching (`Bvh::traverse_interleaved`), each visiting what it would visit
+//! alone.
 
 mod build;
 pub(crate) mod isa;

@@ -79,7 +79,7 @@ impl PacketSlab {
     /// products of the intervals bound every ray's own rounded distances: a child outside
     /// the mask is missed by every ray's own test, and is not tested ray by ray.
     #[inline(always)]
-    fn culled(&self, x8: Avx8, node: &Node, reach: F8) -> u32 {
+    fn culled(&self, x8: Avx8, node: &Node, reach: F8) -> (u32, [f32; WIDTH]) {
         let [nx, ny, nz] = self.near;
         let near = x8.max(
             x8.max(
@@ -96,7 +96,7 @@ impl PacketSlab {
             self.bounds(x8, node, 2, 1 - nz).1,
         );
         let far = x8.min(x8.mul(far_planes, x8.splat(SLAB_FAR_SCALE)), reach);
-        x8.bits(x8.le(near, far))
+        (x8.bits(x8.le(near, far)), pulp::cast(near))
     }
 
     /// Lower and upper bounds on `(plane − origin) · (1 / direction)` over the packet's
@@ -121,11 +121,10 @@ impl PacketSlab {
         )
     }
 
-    /// Each ray's entry distance into child `i` of `node`, and the blend mask of the rays
-    /// that enter it within `[0, t_max]`: the single-ray test of [`super::Avx2SlabRay`]
-    /// with the lanes for rays.
+    /// The blend mask of the rays that enter child `i` of `node` within `[0, t_max]`: the
+    /// single-ray test of [`super::Avx2SlabRay`] with the lanes for rays.
     #[inline(always)]
-    fn child(&self, x8: Avx8, node: &Node, i: usize, t_max: F8) -> (F8, F8) {
+    fn entered(&self, x8: Avx8, node: &Node, i: usize, t_max: F8) -> F8 {
         let [nx, ny, nz] = self.near;
         let x0 = self.distance(x8, node.planes[0][nx][i], 0);
         let y0 = self.distance(x8, node.planes[1][ny][i], 1);
@@ -138,7 +137,7 @@ impl PacketSlab {
             x8.mul(x8.min(x8.min(x1, y1), z1), x8.splat(SLAB_FAR_SCALE)),
             t_max,
         );
-        (near, x8.le(near, far))
+        x8.le(near, far)
     }
 
     /// Each ray's distance to the plane at `plane` on `axis`, m.
@@ -202,7 +201,6 @@ impl Bvh {
         F: FnMut(usize, usize, &mut F8),
     {
         let x8 = Avx8(v3);
-        let infinity = x8.splat(f32::INFINITY);
         let mut reach = x8.max_lane(t_max);
         let mut sp = 0usize;
         let mut item = (0u32, 0u32);
@@ -218,13 +216,14 @@ impl Bvh {
                 // Children entered by some ray, as (nearest entry distance, slot).
                 let mut hits = [(0.0f32, 0usize); WIDTH];
                 let mut n = 0;
-                let mut candidates = slab.culled(x8, node, x8.splat(reach));
+                // The cull's lower bound on the rays' entry distances orders the children
+                // and keys the stack (no ray enters before it).
+                let (mut candidates, first_entry) = slab.culled(x8, node, x8.splat(reach));
                 while candidates != 0 {
                     let i = candidates.trailing_zeros() as usize;
                     candidates &= candidates - 1;
-                    let (near, entered) = slab.child(x8, node, i, t_max);
-                    if x8.bits(entered) != 0 {
-                        hits[n] = (x8.min_lane(x8.select(infinity, near, entered)), i);
+                    if x8.bits(slab.entered(x8, node, i, t_max)) != 0 {
+                        hits[n] = (first_entry[i], i);
                         n += 1;
                     }
                 }

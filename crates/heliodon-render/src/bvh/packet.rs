@@ -152,7 +152,7 @@ impl PacketSlab {
 
 impl Bvh {
     /// Visits the leaves that any ray of the packet may reach before its `t_max` lane,
-    /// nearest box first (by the nearest ray's entry).
+    /// nearest box first (by a lower bound on the rays' entry distances).
     ///
     /// `leaf(start, count, t_max)` tests the primitives at `start..start + count` of the
     /// primitive order against all eight rays and lowers the `t_max` lane of each ray it
@@ -186,7 +186,7 @@ impl Bvh {
     }
 
     /// [`Bvh::traverse_packet`] with a stack of at least `stack_size` entries. An entry
-    /// keeps the nearest entry distance of the rays that enter its box, and is skipped
+    /// keeps a lower bound on the entry distances of the rays into its box, and is skipped
     /// when no ray's `t_max` reaches past it (the farthest `t_max` of the packet).
     #[inline(always)]
     fn traverse_packet_with<const ANY_HIT: bool, F>(

@@ -44,17 +44,11 @@ impl PacketRays {
     /// non-finite origin or direction, a zero direction, `t_max` not > 0).
     #[inline(always)]
     pub fn new(x8: Avx8, rays: &[Ray; PACKET_SIZE]) -> Option<Self> {
-        let origin = [
-            lanes(rays, |r| r.origin.x),
-            lanes(rays, |r| r.origin.y),
-            lanes(rays, |r| r.origin.z),
-        ];
-        let dir = [
-            lanes(rays, |r| r.dir.x),
-            lanes(rays, |r| r.dir.y),
-            lanes(rays, |r| r.dir.z),
-        ];
-        let t_max = lanes(rays, |r| r.t_max);
+        // Each ray's fields by value (`each_ref`), not `rays[i]`: no index checks.
+        let rays = rays.each_ref();
+        let origin = transpose(x8, rays.map(|r| r.origin.into()));
+        let dir = transpose(x8, rays.map(|r| r.dir.into()));
+        let t_max = pulp::cast(rays.map(|r| r.t_max));
         let infinity = x8.splat(f32::INFINITY);
         let zero = x8.zero();
         let mut valid = x8.gt(t_max, zero);
@@ -73,19 +67,33 @@ impl PacketRays {
     }
 }
 
-/// `f` of each ray, as lanes.
+/// The x, y and z lanes of eight 3-vectors (SSE registers, the fourth lane ignored): a 4 × 4
+/// transpose in each 128-bit half, rays 0–3 in the lower half and 4–7 in the upper.
 #[inline(always)]
-fn lanes(rays: &[Ray; PACKET_SIZE], f: impl Fn(&Ray) -> f32) -> F8 {
-    pulp::cast([
-        f(&rays[0]),
-        f(&rays[1]),
-        f(&rays[2]),
-        f(&rays[3]),
-        f(&rays[4]),
-        f(&rays[5]),
-        f(&rays[6]),
-        f(&rays[7]),
-    ])
+fn transpose(x8: Avx8, v: [core::arch::x86_64::__m128; PACKET_SIZE]) -> [F8; 3] {
+    let avx = x8.0.avx;
+    let (r04, r15) = (
+        avx._mm256_set_m128(v[4], v[0]),
+        avx._mm256_set_m128(v[5], v[1]),
+    );
+    let (r26, r37) = (
+        avx._mm256_set_m128(v[6], v[2]),
+        avx._mm256_set_m128(v[7], v[3]),
+    );
+    // Per half: x0 x1 y0 y1, z0 z1 · ·, x2 x3 y2 y3, z2 z3 · ·.
+    let (xy01, zw01) = (
+        avx._mm256_unpacklo_ps(r04, r15),
+        avx._mm256_unpackhi_ps(r04, r15),
+    );
+    let (xy23, zw23) = (
+        avx._mm256_unpacklo_ps(r26, r37),
+        avx._mm256_unpackhi_ps(r26, r37),
+    );
+    [
+        avx._mm256_shuffle_ps::<0b01_00_01_00>(xy01, xy23),
+        avx._mm256_shuffle_ps::<0b11_10_11_10>(xy01, xy23),
+        avx._mm256_shuffle_ps::<0b01_00_01_00>(zw01, zw23),
+    ]
 }
 
 /// Per-ray data of the watertight test for eight rays with one axis permutation.

@@ -10,6 +10,7 @@ use rayon::prelude::*;
 
 use heliodon_image::RgbImage;
 
+use crate::bvh::Isa;
 use crate::film::{assemble, PixelSums, RadianceSums, RenderOutput};
 use crate::filter::FilterSampler;
 use crate::geometry::{Hit, Ray};
@@ -82,6 +83,7 @@ fn render_pixels(
     let filter = FilterSampler::new(settings.filter);
     let cancelled = AtomicBool::new(false);
     let unwind_payload = Mutex::new(None);
+    let isa = scene.geometry.isa();
     let rows: Vec<_> = (0..h)
         .into_par_iter()
         .map(|y| {
@@ -113,9 +115,13 @@ fn render_pixels(
                     while sample + PACKET_SIZE as u32 <= end {
                         let starts: [_; PACKET_SIZE] =
                             std::array::from_fn(|i| start(sample + i as u32));
-                        let hits = scene
-                            .geometry
-                            .intersect_packet(&starts.each_ref().map(|s| s.0));
+                        let rays = starts.each_ref().map(|s| s.0);
+                        let hits = scene.geometry.intersect_packet(&rays);
+                        #[cfg(target_arch = "x86_64")]
+                        if let Isa::Avx2(v3) = isa {
+                            let samplers = starts.each_ref().map(|s| &s.1);
+                            scene.prefetch_first_draws(v3, &rays, &samplers, &hits, settings);
+                        }
                         for (s, hit) in starts.into_iter().zip(hits) {
                             add(s, hit);
                         }

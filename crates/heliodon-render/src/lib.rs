@@ -216,6 +216,11 @@ impl SceneGeometry {
         self.sphere_bvh.set_isa(isa);
     }
 
+    /// The instruction set the traversal runs with ([`Isa::detect`] unless set).
+    pub(crate) fn isa(&self) -> Isa {
+        self.triangle_bvh.isa()
+    }
+
     /// The shapes, indexed by shape id.
     pub fn shapes(&self) -> &[Shape] {
         &self.shapes

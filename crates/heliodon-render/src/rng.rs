@@ -231,6 +231,13 @@ impl Rng {
         }
     }
 
+    /// What [`Rng::get_2d_bits`] will give for dimension `d` where that is a Sobol'
+    /// dimension (`None` for PCG ones, whose numbers depend on the draws before them),
+    /// without drawing: for looking ahead (prefetching what a draw will read).
+    pub fn peek_2d_bits(&self, d: Dimension) -> Option<[u32; 2]> {
+        self.sobol.as_ref().and_then(|s| s.get_2d(d))
+    }
+
     /// Dimension `d` as a uniform float in [0, 1) with 24 random bits (never 1.0).
     pub fn get_1d(&mut self, d: Dimension) -> f32 {
         match self.sobol.as_ref().and_then(|s| s.get_1d(d)) {

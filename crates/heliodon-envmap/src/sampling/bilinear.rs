@@ -353,9 +353,7 @@ impl BilinearWarp {
         let cdf = &table.cdf;
         let n = self.segments.len();
         let target = u1 * cdf[n];
-        let g = guide_index(u1, n);
-        let (lo, hi) = (table.guide[g] as usize, table.guide[g + 1] as usize);
-        let k = search_from(|k| cdf[k], n, target, lo, hi);
+        let k = self.segment_index(table, u1);
         let seg = self.segments[k];
         let (ka, kb) = (table.factor[seg.a], table.factor[seg.b]);
         let mass = cdf[k + 1] - cdf[k];
@@ -381,10 +379,8 @@ impl BilinearWarp {
         }
         let target = u2 * total;
         // The last cell x < W with C(x) ≤ target, between the segment's guide bounds.
-        let m = column_guide_len(w);
-        let g = k * (m + 1) + guide_index(u2, m);
-        let (lo, hi) = (self.column_guide[g][0], self.column_guide[g + 1][1]);
-        let x = search_from(c, w, target, lo as usize, hi as usize);
+        let (lo, hi) = self.column_range(k, u2);
+        let x = search_from(c, w, target, lo, hi);
         let g0 = wa * f64::from(sa[x][1]) + wb * f64::from(sb[x][1]);
         let g1 = wa * f64::from(sa[x + 1][1]) + wb * f64::from(sb[x + 1][1]);
         let (c0, c1) = (c(x), c(x + 1));
@@ -408,6 +404,76 @@ impl BilinearWarp {
             v,
             pdf_uv: g0 + s * (g1 - g0),
         })
+    }
+
+    /// The segment that `u1` draws from `table` (the marginal search of [`Self::sample`]).
+    #[inline]
+    fn segment_index(&self, table: &RowTable, u1: f64) -> usize {
+        let cdf = &table.cdf;
+        let n = self.segments.len();
+        let g = guide_index(u1, n);
+        let (lo, hi) = (table.guide[g] as usize, table.guide[g + 1] as usize);
+        search_from(|k| cdf[k], n, u1 * cdf[n], lo, hi)
+    }
+
+    /// Index of the first of the two column-guide entries that bound the cell `u2` draws in
+    /// segment `k`.
+    #[inline]
+    fn column_guide_index(&self, k: usize, u2: f64) -> usize {
+        let m = column_guide_len(self.width);
+        k * (m + 1) + guide_index(u2, m)
+    }
+
+    /// The cells `lo ..= hi` between which the column search of segment `k` at `u2` ends.
+    #[inline]
+    fn column_range(&self, k: usize, u2: f64) -> (usize, usize) {
+        let g = self.column_guide_index(k, u2);
+        (
+            self.column_guide[g][0] as usize,
+            self.column_guide[g + 1][1] as usize,
+        )
+    }
+
+    /// What [`Self::sample`] reads first on a large map, for prefetching several draws at
+    /// once: `prefetch` is called with the address of the column-guide entries of the draw's
+    /// segment (the marginal table it searches before them is small and stays in cache).
+    pub(super) fn prefetch_guide(
+        &self,
+        u1: f64,
+        u2: f64,
+        upper: bool,
+        prefetch: &mut impl FnMut(*const u8),
+    ) {
+        let k = self.segment_index(self.table(upper), u1);
+        prefetch(
+            self.column_guide[self.column_guide_index(k, u2)..]
+                .as_ptr()
+                .cast(),
+        );
+    }
+
+    /// What [`Self::sample`] reads next, once the column-guide entries are in cache (it
+    /// reads them): `prefetch` is called with the addresses of the first and last cell of
+    /// the column search in each of the segment's two rows. Returns those rows and cells,
+    /// `(a, b, lo, hi)`: the draw's cell lies in `lo .. hi` (`hi ≤ W`), and its radiance
+    /// comes from the texels of rows `a` and `b` at its two ends.
+    pub(super) fn prefetch_rows(
+        &self,
+        u1: f64,
+        u2: f64,
+        upper: bool,
+        prefetch: &mut impl FnMut(*const u8),
+    ) -> (usize, usize, usize, usize) {
+        let k = self.segment_index(self.table(upper), u1);
+        let (lo, hi) = self.column_range(k, u2);
+        let seg = self.segments[k];
+        let w = self.width;
+        for y in [seg.a, seg.b] {
+            let row = &self.cumulative[y * (w + 1)..(y + 1) * (w + 1)];
+            prefetch(row[lo..].as_ptr().cast());
+            prefetch(row[hi + 1..].as_ptr().cast());
+        }
+        (seg.a, seg.b, lo, hi + 1)
     }
 
     /// The rows and the weight `t` of the second of the lattice at `v`: the same clamping
@@ -574,6 +640,47 @@ mod tests {
             assert!((r / ratios[0] - 1.0).abs() < 1e-6, "{ratios:?}");
         }
         assert_eq!(warp.pdf_uv(8.5 / w as f64, v, false), 0.0);
+    }
+
+    /// What `prefetch_rows` asks for holds what the draw reads: the draw's point lies
+    /// between the two node rows it names and in a cell of the range it names, and the
+    /// addresses are those of the two rows' cells at the ends of that range (stratified
+    /// draws over a map wide enough for the column guide to narrow the search, both
+    /// tables, with and without a horizon edge).
+    #[test]
+    fn prefetched_rows_hold_the_draws_cell() {
+        let (w, h) = (256, 128);
+        for edge in [false, true] {
+            let warp = BilinearWarp::new(&weights(w, h), w, h, edge).unwrap();
+            for upper in [false, true] {
+                for i in 0..64 {
+                    for j in 0..64 {
+                        let (u1, u2) = ((i as f64 + 0.37) / 64.0, (j as f64 + 0.61) / 64.0);
+                        let mut asked = Vec::new();
+                        let (a, b, lo, hi) =
+                            warp.prefetch_rows(u1, u2, upper, &mut |p| asked.push(p as usize));
+                        let s = warp.sample(u1, u2, upper).unwrap();
+                        let x = ((s.u * w as f64 - 0.5).floor() as i64).rem_euclid(w as i64);
+                        assert!(
+                            (lo as i64..hi as i64).contains(&x),
+                            "{u1} {u2}: cell {x} outside {lo}..{hi}"
+                        );
+                        let (va, vb) = ((a as f64 + 0.5) / h as f64, (b as f64 + 0.5) / h as f64);
+                        let half = 0.5 / h as f64;
+                        let inside = if a == b {
+                            (s.v - va).abs() <= half + 1e-12
+                        } else {
+                            b == a + 1 && va - 1e-12 <= s.v && s.v <= vb + 1e-12
+                        };
+                        assert!(inside, "{u1} {u2}: v {} not between rows {a} and {b}", s.v);
+                        let cell = |y: usize, x: usize| {
+                            &warp.cumulative[y * (w + 1) + x] as *const [f32; 2] as usize
+                        };
+                        assert_eq!(asked, [cell(a, lo), cell(a, hi), cell(b, lo), cell(b, hi)]);
+                    }
+                }
+            }
+        }
     }
 
     /// The last cell with `c(x) ≤ target` by a search of all cells (`partition_point`).

@@ -348,6 +348,15 @@ def report(args):
     hel_spp = args.heliodon_spp or spp
     variant = "release, 2 threads" if hel_spp == spp else f"release, {hel_spp} spp"
     rows.append(("heliodon", variant, hel_spp, hel_time, hel.get("first", hel["seconds"][0]), hel_img))
+    if args.heliodon_adaptive_times:
+        # heliodon with adaptive sampling (compare.sh --heliodon-adaptive): its mean samples
+        # per pixel in the spp column, rounded.
+        with open(args.heliodon_adaptive_times) as f:
+            ad = json.load(f)
+        rows.append(("heliodon", f"adaptive {ad['relative_error']:g}, cap {ad['cap']}",
+                     round(float(np.median(ad["mean_spp"]))), float(np.median(ad["seconds"])),
+                     ad["first"], read_exr(os.path.join(work, ad["output"]))))
+    n_hel = len(rows)
     load_start = os.getloadavg()[0]
 
     # llvm_ad_rgb: the first render traces and JIT-compiles the kernels (or loads them from
@@ -397,16 +406,18 @@ def report(args):
                                 "mean_vs_ref": mean, "efficiency": eff,
                                 "heliodon_over_this": eff_h / eff})
     if args.heliodon:
-        summary["own_reference"] = own_table(args, rows, ref, hel_time)
+        summary["own_reference"] = own_table(args, rows, n_hel, ref)
     with open(os.path.join(work, f"summary_{args.label}.json"), "w") as f:
         json.dump(summary, f, indent=1)
-    img_h, img_m = rows[0][5], rows[1][5]
+    img_h, img_m = rows[0][5], rows[n_hel][5]
     mean_diff = img_h.mean() / img_m.mean() - 1.0
-    best = max(rows[1:], key=lambda r: 1.0 / (errors(r[5], ref)[1] ** 2 * r[3]))
+    best = max(rows[n_hel:], key=lambda r: 1.0 / (errors(r[5], ref)[1] ** 2 * r[3]))
     print()
-    print(f"efficiency heliodon / mitsuba's best sampler ({best[1]}): "
-          f"{eff_h * errors(best[5], ref)[1] ** 2 * best[3]:.2f}; mean difference heliodon vs "
-          f"independent {100 * mean_diff:+.2f}%")
+    for name, variant, _, secs, _, img in rows[:n_hel]:
+        eff = 1.0 / (errors(img, ref)[1] ** 2 * secs)
+        print(f"efficiency heliodon ({variant}) / mitsuba's best sampler ({best[1]}): "
+              f"{eff * errors(best[5], ref)[1] ** 2 * best[3]:.2f}")
+    print(f"mean difference heliodon vs independent {100 * mean_diff:+.2f}%")
     # Where the images differ: the bunny (centre crop) and the ground (bottom rows).
     for label, sl in (("centre 1/3 (bunny)", np.s_[h // 3: 2 * h // 3, w // 3: 2 * w // 3]),
                       ("bottom 1/4 (ground)", np.s_[3 * h // 4:, :]),
@@ -420,7 +431,7 @@ def report(args):
     return 0
 
 
-def own_table(args, rows, ref_m, hel_time):
+def own_table(args, rows, n_hel, ref_m):
     """Efficiency from each renderer's error against its OWN converged image, with that image's
     noise taken out, beside the table against Mitsuba's reference. Against Mitsuba's reference
     every row's MSE also holds (a) the reference's own noise, the same constant for every row,
@@ -437,7 +448,7 @@ def own_table(args, rows, ref_m, hel_time):
     # Mitsuba's reference is ref_spp independent samples; its independent row, s samples of
     # the same estimator, has E[MSE] = sigma^2 / s + sigma^2 / ref_spp, so the reference's
     # variance is MSE * s / (s + ref_spp).
-    ind = next((r for r in rows[1:] if r[1] == "llvm independent"), None)
+    ind = next((r for r in rows[n_hel:] if r[1] == "llvm independent"), None)
     if ind is None:
         print("(no own-reference table: it needs Mitsuba's independent sampler in --samplers)")
         return None
@@ -450,28 +461,33 @@ def own_table(args, rows, ref_m, hel_time):
           f"{'1/(relRMSE^2 s)':>15} | {'heliodon / this':>15}")
     print("-" * 104)
     out = {"var_ref_heliodon": var_h, "var_ref_mitsuba": var_m, "rows": []}
-    rel_h = own_errors(rows[0][5], ref_h, var_h)
-    eff_h = 1.0 / (rel_h ** 2 * hel_time) if rel_h > 0 else float("inf")
+    effs = []
+    for i, (name, variant, taken, secs, _first, img) in enumerate(rows):
+        rel = own_errors(img, ref_h, var_h) if i < n_hel else own_errors(img, ref_m, var_m)
+        effs.append((1.0 / (rel ** 2 * secs) if rel > 0 else float("inf"), rel))
+    eff_h = effs[0][0]
     best = None
     for i, (name, variant, taken, secs, _first, img) in enumerate(rows):
-        rel = rel_h if i == 0 else own_errors(img, ref_m, var_m)
-        eff = 1.0 / (rel ** 2 * secs) if rel > 0 else float("inf")
+        eff, rel = effs[i]
         ratio = eff_h / eff
         print(f"{name:<10} | {variant:<22} | {taken:4d} | {secs:8.3f} | {rel:12.4f} | {eff:15.1f} | "
               f"{ratio:15.2f}")
         out["rows"].append({"renderer": name, "variant": variant, "own_rel_rmse": rel,
                             "efficiency": eff, "heliodon_over_this": ratio})
-        if i > 0 and variant.startswith("llvm") and (best is None or ratio < best[1]):
-            best = (variant, ratio)
+        if i >= n_hel and variant.startswith("llvm") and (best is None or eff > best[1]):
+            best = (variant, eff)
     # The two converged images: their RMS difference with both noises taken out.
     diff2 = float(np.mean((ref_h - ref_m) ** 2)) - var_h - var_m
     model = math.sqrt(max(diff2, 0.0)) / float(ref_m.mean())
     print()
-    print(f"efficiency heliodon / mitsuba's best sampler ({best[0]}), each against its own "
-          f"converged image: {best[1]:.2f}")
+    for i in range(n_hel):
+        print(f"efficiency heliodon ({rows[i][1]}) / mitsuba's best sampler ({best[0]}), each "
+              f"against its own converged image: {effs[i][0] / best[1]:.2f}")
     print(f"converged images: heliodon's mean {100 * (ref_h.mean() / ref_m.mean() - 1):+.2f}% "
           f"from Mitsuba's, RMS difference {model:.4f} of the mean (the noise of both taken out)")
-    out["best"] = {"variant": best[0], "heliodon_over_this": best[1]}
+    out["best"] = {"variant": best[0], "heliodon_over_this": eff_h / best[1]}
+    if n_hel > 1:
+        out["best"]["heliodon_adaptive_over_this"] = effs[1][0] / best[1]
     out["converged_rel_rms_difference"] = model
     out["converged_mean_difference"] = float(ref_h.mean() / ref_m.mean() - 1)
     return out
@@ -558,6 +574,9 @@ def main():
     a.add_argument("--repeats", type=int, default=2)
     a.add_argument("--heliodon-spp", type=int, default=None,
                    help="samples per pixel of heliodon's image, if not the film's")
+    a.add_argument("--heliodon-adaptive-times", default=None,
+                   help="times of heliodon's adaptive-sampling runs (compare.sh "
+                        "--heliodon-adaptive): an extra heliodon row")
     a.add_argument("--scalar", action="store_true")
     a.add_argument("--samplers", default="independent,multijitter,orthogonal,ldsampler",
                    help="Mitsuba samplers to time, comma-separated")

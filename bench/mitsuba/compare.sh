@@ -2,11 +2,14 @@
 # heliodon vs Mitsuba 3 on the bunny under an environment map and under sun and sky (see
 # README.md), against Mitsuba's independent, multijitter, orthogonal and ldsampler samplers.
 #
-#   bench/mitsuba/compare.sh [--quick] [--no-rays] [--heliodon-spp N] [--scene hdri|sunsky|all]
+#   bench/mitsuba/compare.sh [--quick] [--no-rays] [--heliodon-spp N] [--heliodon-adaptive REL]
+#                            [--scene hdri|sunsky|all]
 #
 # --quick: 256×256, 16 spp, reference 256 spp, one timed run each (a minute or so);
 # default: 512×512, 64 spp, reference 2048 spp, best of two timed runs after a warm-up.
 # --no-rays: skip the ray-cast benchmarks (cargo bench and Mitsuba's ray_intersect).
+# --heliodon-adaptive REL: also time heliodon with adaptive sampling (--adaptive REL, at most
+#   4 × its spp a pixel), reported as a row of its own beside the fixed-spp one.
 # --heliodon-spp N: heliodon renders N samples per pixel (Mitsuba keeps the film's), for a
 #   comparison at equal error rather than equal samples.
 # --scene: which scene (default all: scene.toml as "hdri", then scene-sunsky.toml).
@@ -21,6 +24,7 @@ work="$here/work"
 quick=0
 rays=1
 hspp=""
+adaptive=""
 scenes="hdri sunsky"
 repeats=""
 while [ $# -gt 0 ]; do
@@ -28,9 +32,10 @@ while [ $# -gt 0 ]; do
         --quick) quick=1 ;;
         --no-rays) rays=0 ;;
         --heliodon-spp) shift; hspp="${1:?--heliodon-spp needs a number}" ;;
+        --heliodon-adaptive) shift; adaptive="${1:?--heliodon-adaptive needs a relative error}" ;;
         --scene) shift; case "${1:-}" in hdri|sunsky) scenes="$1" ;; all) ;; *) echo "--scene: hdri, sunsky or all" >&2; exit 2 ;; esac ;;
         --repeats) shift; repeats="${1:?--repeats needs a number}" ;;
-        *) echo "usage: $0 [--quick] [--no-rays] [--heliodon-spp N] [--scene hdri|sunsky|all] [--repeats N]" >&2; exit 2 ;;
+        *) echo "usage: $0 [--quick] [--no-rays] [--heliodon-spp N] [--heliodon-adaptive REL] [--scene hdri|sunsky|all] [--repeats N]" >&2; exit 2 ;;
     esac
     shift
 done
@@ -89,9 +94,34 @@ for scene in $scenes; do
     [ "${#rest[@]}" = 0 ] && rest=("$first")
     "$py" -c "import json,sys; json.dump({'first': float(sys.argv[1]), 'seconds': [float(x) for x in sys.argv[2:]]}, open('$times','w'))" "$first" "${rest[@]}"
 
+    # 5b. With --heliodon-adaptive REL: heliodon again with adaptive sampling, up to 4 × its
+    #     spp a pixel, the same warm-up and timed runs (mean spp from --json), a row of its own.
+    adaptive_args=()
+    if [ -n "$adaptive" ]; then
+        cap=$((4 * hspp))
+        echo "== $scene: heliodon render --adaptive $adaptive --spp $cap"
+        atimes="$work/heliodon_adaptive_times.json"
+        runs=()
+        for i in $(seq 0 "$repeats"); do
+            r="$("$heliodon" render "$work/scene.toml" --adaptive "$adaptive" --spp "$cap" \
+                --threads "$threads" --overwrite --output "$work/heliodon_adaptive.exr" --json |
+                "$py" -c 'import json,sys; f=json.load(sys.stdin)["frames_rendered"][0]; print(f["seconds"], f["mean_spp"])')"
+            echo "   run $i: ${r% *} s, ${r#* } spp a pixel"
+            runs+=("$r")
+        done
+        "$py" -c "
+import json, sys
+runs = [tuple(map(float, r.split())) for r in sys.argv[3:]]
+timed = runs[1:] or runs
+json.dump({'relative_error': float(sys.argv[1]), 'cap': int(sys.argv[2]), 'first': runs[0][0],
+           'seconds': [t for t, _ in timed], 'mean_spp': [n for _, n in timed],
+           'output': 'heliodon_adaptive.exr'}, open('$atimes', 'w'))" "$adaptive" "$cap" "${runs[@]}"
+        adaptive_args=(--heliodon-adaptive-times "$atimes")
+    fi
+
     # 6. Mitsuba renders with each sampler, reference, errors, the table.
     echo "== $scene: mitsuba 3"
-    "$py" "$here/bench.py" report "$work" --heliodon-times "$times" --ref-spp "$ref_spp" \
+    "$py" "$here/bench.py" report "$work" --heliodon-times "$times" "${adaptive_args[@]}" --ref-spp "$ref_spp" \
         --heliodon-spp "$hspp" --label "$scene" --heliodon "$heliodon" \
         --repeats "$repeats" $([ "$quick" = 1 ] || echo --scalar) || status=$?
 done

@@ -229,6 +229,12 @@ pub struct RenderArgs {
     /// most REL_ERROR of the mean, e.g. 0.01 (overrides [film].adaptive_error).
     #[arg(long, value_name = "REL_ERROR")]
     pub adaptive: Option<f64>,
+    /// Spread the samples by noise: --spp is the mean a pixel takes (at least a quarter of it,
+    /// at most four times), the noisier pixels taking more in proportion to their noise,
+    /// which gives the least image error for the samples (also [film].spread; not with
+    /// --adaptive).
+    #[arg(long)]
+    pub spread: bool,
     /// How a shading point chooses among the lamps and emissive shapes: power or nearby
     /// (power over squared distance; overrides [film].light_sampler, default nearby).
     #[arg(long, value_name = "NAME")]

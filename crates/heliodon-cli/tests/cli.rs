@@ -1445,6 +1445,39 @@ fn denoise_lowers_the_noise_between_two_seeds() {
     );
 }
 
+/// `--spread` (or `[film] spread = true`) spends the spp as a mean, reported in the JSON
+/// and the frame record; with `--adaptive` it is an error naming both.
+#[test]
+fn spread_sampling_reports_its_mean_and_refuses_adaptive() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("f.toml"), still_scene()).unwrap();
+    let spread = render_json_in(dir.path(), &["f.toml", "--spp", "32", "--spread"]);
+    assert_eq!(spread["spread"], true);
+    let mean = spread["frames_rendered"][0]["mean_spp"].as_f64().unwrap();
+    assert!(
+        (8.0..=128.0).contains(&mean) && mean != 32.0,
+        "mean spp {mean}"
+    );
+    let record: Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("f.json")).unwrap()).unwrap();
+    assert_eq!(record["spread"], true);
+    assert_eq!(record["mean_spp"].as_f64(), Some(mean));
+    std::fs::write(
+        dir.path().join("f.toml"),
+        still_scene().replace("spp = 8", "spp = 8\n    spread = true"),
+    )
+    .unwrap();
+    let from_file = render_json_in(dir.path(), &["f.toml", "--spp", "32"]);
+    assert_eq!(from_file["spread"], true);
+    let both = render_in(dir.path(), &["f.toml", "--adaptive", "0.05"]);
+    assert_eq!(both.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&both.stderr);
+    assert!(
+        stderr.contains("--spread") && stderr.contains("--adaptive"),
+        "{stderr}"
+    );
+}
+
 #[test]
 fn adaptive_sampling_takes_fewer_samples_and_checks_its_range() {
     let dir = tempfile::tempdir().unwrap();

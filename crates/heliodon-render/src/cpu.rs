@@ -45,6 +45,162 @@ impl Default for AdaptiveSampling {
     }
 }
 
+/// Spread sampling: the settings' `spp` is the mean number of samples a pixel takes, spread
+/// over the image by the pixels' noise, at least [`spread_minimum`] and at most
+/// [`SPREAD_CAP`] times the mean. For a fixed number of samples, the error of the image
+/// (its mean squared error, summed over the pixels) is least when pixel `i` takes `nᵢ ∝ σᵢ`
+/// samples, `σᵢ` the standard deviation of its samples' luminance (minimise `Σ σᵢ² / nᵢ`
+/// under `Σ nᵢ = N`, a Lagrange multiplier; Neyman allocation in stratified sampling,
+/// Cochran 1977, *Sampling Techniques*, §5.5): a pixel twice as noisy takes twice the
+/// samples, where stopping at a target error ([`AdaptiveSampling`]) gives it four times.
+/// The factor `nᵢ = k σᵢ` comes from a pilot ([`spread_factor`]): the minimum number of
+/// samples at every fourth pixel of every fourth row, from streams of their own (1/16 of
+/// the image's pixels, a quarter of the mean spp each), with `k` such that the pilot pixels'
+/// targets, clamped to the minimum and the cap, average to the mean. Each pixel then takes
+/// its minimum and, from those samples' `σᵢ`, sets its target once ([`spread_target`]):
+/// deciding again after every batch would stop a pixel at the first batch whose estimate
+/// happened to come out low, and the image would take half its budget (measured). As with
+/// adaptive sampling, a count chosen from a pixel's own samples biases it slightly towards
+/// the values that chose it.
+pub fn render_spread(
+    scene: &RenderScene,
+    settings: &RenderSettings,
+    progress: &(dyn Fn(u32) + Sync),
+) -> (RenderOutput, Vec<u32>) {
+    let filter = FilterSampler::new(settings.filter);
+    let mean = settings.spp.max(1);
+    let minimum = spread_minimum(mean);
+    let stop = Stop::Spread {
+        factor: spread_factor(scene, settings, &filter),
+        minimum,
+    };
+    let settings = RenderSettings {
+        spp: mean.saturating_mul(SPREAD_CAP),
+        ..*settings
+    };
+    render_pixels(scene, &settings, stop, progress)
+}
+
+/// The most samples a pixel takes under [`render_spread`], in multiples of the mean.
+pub const SPREAD_CAP: u32 = 4;
+
+/// The samples every pixel takes under [`render_spread`] with a mean of `mean` a pixel,
+/// from which it estimates its noise: from a mean of 16 on a quarter of it in whole packets
+/// of eight (at least eight, at most half the mean), below that half the mean (at least 1).
+pub fn spread_minimum(mean: u32) -> u32 {
+    let packet = PACKET_SIZE as u32;
+    if mean >= 2 * packet {
+        ((mean / 4).div_ceil(packet) * packet).max(packet)
+    } else {
+        (mean / 2).max(1)
+    }
+}
+
+/// Pixels between two of the pilot's, each way ([`spread_factor`]).
+const PILOT_STRIDE: u32 = 4;
+/// Mixed into the seed for the pilot's streams, so that they are none of a pixel's own.
+const PILOT_SEED: u64 = 0x7069_6c6f_7421_7370;
+
+/// `k` of [`render_spread`]: the pilot pixels' standard deviations `σᵢ` (of their samples'
+/// luminance, from [`spread_minimum`] samples each) and the smallest `k` for which the mean
+/// of their targets ([`spread_target`] of `k σᵢ`) reaches the settings' spp, by bisection
+/// (the mean grows with `k`).
+/// Infinite when even the cap for every noisy pixel stays under the mean; 0 when no pilot
+/// pixel is noisy.
+fn spread_factor(scene: &RenderScene, settings: &RenderSettings, filter: &FilterSampler) -> f64 {
+    let (w, h) = (settings.width.max(1), settings.height.max(1));
+    let mean = settings.spp.max(1);
+    let minimum = spread_minimum(mean);
+    let cap = mean.saturating_mul(SPREAD_CAP);
+    let pilot = RenderSettings {
+        seed: settings.seed ^ PILOT_SEED,
+        ..*settings
+    };
+    let rows: Vec<Vec<f64>> = (0..h.div_ceil(PILOT_STRIDE))
+        .into_par_iter()
+        .map(|row| {
+            let y = row * PILOT_STRIDE;
+            (0..w)
+                .step_by(PILOT_STRIDE as usize)
+                .map(|x| {
+                    let pixel = pixel_index(settings, x, y);
+                    // The pixel's own visibility probe: its control variate, as in the render.
+                    let visibility = probe_pixel(scene, settings, [x, y], pixel);
+                    let mut sums = PixelSums::default();
+                    for k in 0..minimum {
+                        let (ray, mut sampler, weight) =
+                            pixel_ray(scene, &pilot, filter, [x, y], (pixel, visibility), k);
+                        let hit = scene.geometry.intersect(&ray);
+                        let (seen, first) = scene.camera_sample(ray, hit, &mut sampler, &pilot);
+                        sums.add(seen, first, weight);
+                    }
+                    sample_deviation(&sums)
+                })
+                .collect()
+        })
+        .collect();
+    let sigma: Vec<f64> = rows.concat();
+    let mean_spp = |k: f64| {
+        sigma
+            .iter()
+            .map(|&s| f64::from(spread_target(k * s, minimum, cap)))
+            .sum::<f64>()
+            / sigma.len().max(1) as f64
+    };
+    let target = f64::from(mean);
+    let largest = sigma.iter().copied().fold(0.0, f64::max);
+    if largest <= 0.0 {
+        return 0.0;
+    }
+    if mean_spp(f64::from(cap) / largest * 1e6) < target {
+        return f64::INFINITY;
+    }
+    // mean_spp(lo) ≤ target ≤ mean_spp(hi).
+    let (mut lo, mut hi) = (0.0, f64::from(cap) / largest * 1e6);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if mean_spp(mid) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
+}
+
+/// The batch of samples a pixel takes at a time under [`render_spread`] with `minimum`: a
+/// packet of [`PACKET_SIZE`] (the minimum is whole packets), or the minimum if smaller.
+fn spread_step(minimum: u32) -> u32 {
+    minimum.min(PACKET_SIZE as u32)
+}
+
+/// A pixel's samples under [`render_spread`]: `wanted` (`k σ`) rounded to whole batches
+/// ([`spread_step`]), between `minimum` and `cap`.
+fn spread_target(wanted: f64, minimum: u32, cap: u32) -> u32 {
+    let step = f64::from(spread_step(minimum));
+    let batches = (wanted / step).round().clamp(0.0, f64::from(cap) / step);
+    ((batches * step) as u32).clamp(minimum, cap)
+}
+
+/// The standard deviation of a pixel's samples' luminance, W·m⁻²·sr⁻¹, from the standard
+/// error of their mean (0 below two samples).
+fn sample_deviation(sums: &PixelSums) -> f64 {
+    sums.luminance_error().map_or(0.0, |(_, standard_error)| {
+        standard_error * f64::from(sums.count()).sqrt()
+    })
+}
+
+/// When a pixel stops taking samples.
+#[derive(Clone, Copy)]
+enum Stop<'a> {
+    /// At the settings' spp.
+    Fixed,
+    /// At its target error ([`AdaptiveSampling`]).
+    Error(&'a AdaptiveSampling),
+    /// At `factor · σ` samples, `σ` from its first `minimum` ([`render_spread`]).
+    Spread { factor: f64, minimum: u32 },
+}
+
 /// Renders `scene`; `progress(rows_done)` is called as rows finish.
 ///
 /// A caller cancels a render by unwinding out of `progress` (e.g. `resume_unwind` with its
@@ -56,7 +212,7 @@ pub fn render(
     settings: &RenderSettings,
     progress: &(dyn Fn(u32) + Sync),
 ) -> RenderOutput {
-    render_pixels(scene, settings, None, progress).0
+    render_pixels(scene, settings, Stop::Fixed, progress).0
 }
 
 /// Renders `scene` with adaptive sampling (`settings.spp` is the most a pixel takes); also
@@ -67,18 +223,22 @@ pub fn render_adaptive(
     adaptive: &AdaptiveSampling,
     progress: &(dyn Fn(u32) + Sync),
 ) -> (RenderOutput, Vec<u32>) {
-    render_pixels(scene, settings, Some(adaptive), progress)
+    render_pixels(scene, settings, Stop::Error(adaptive), progress)
 }
 
 fn render_pixels(
     scene: &RenderScene,
     settings: &RenderSettings,
-    adaptive: Option<&AdaptiveSampling>,
+    stop: Stop,
     progress: &(dyn Fn(u32) + Sync),
 ) -> (RenderOutput, Vec<u32>) {
     let (w, h) = (settings.width.max(1), settings.height.max(1));
     let spp = settings.spp.max(1);
-    let batch = adaptive.map_or(spp, |a| a.batch.max(1));
+    let batch = match stop {
+        Stop::Fixed => spp,
+        Stop::Error(a) => a.batch.max(1),
+        Stop::Spread { minimum, .. } => spread_step(minimum),
+    };
     let done = AtomicU32::new(0);
     let filter = FilterSampler::new(settings.filter);
     let cancelled = AtomicBool::new(false);
@@ -98,8 +258,10 @@ fn render_pixels(
                 let visibility = probe_pixel(scene, settings, [x, y], pixel);
                 let mut sums = PixelSums::default();
                 let mut n = 0u32;
-                while n < spp {
-                    let end = (n + batch).min(spp);
+                // Spread sampling's target for the pixel, set once it has its minimum.
+                let mut target = spp;
+                while n < target {
+                    let end = (n + batch).min(target);
                     let mut add = |(ray, mut sampler, weight): (Ray, PathSampler, f32),
                                    hit: Option<Hit>| {
                         let (seen, first) = scene.camera_sample(ray, hit, &mut sampler, settings);
@@ -133,10 +295,18 @@ fn render_pixels(
                         add(s, hit);
                     }
                     n = end;
-                    if let Some(a) = adaptive {
-                        if n >= 2 * batch && converged(&sums, a) {
-                            break;
+                    let done = match stop {
+                        Stop::Fixed => false,
+                        Stop::Error(a) => n >= 2 * batch && converged(&sums, a),
+                        Stop::Spread { factor, minimum } => {
+                            if n == minimum {
+                                target = spread_target(factor * sample_deviation(&sums), n, spp);
+                            }
+                            false
                         }
+                    };
+                    if done {
+                        break;
                     }
                 }
                 row.push(sums.resolve());

@@ -168,6 +168,11 @@ impl PixelSums {
         true
     }
 
+    /// Samples added.
+    pub(crate) fn count(&self) -> u32 {
+        self.count
+    }
+
     /// The pixel's mean luminance and the standard error of that mean, W·m⁻²·sr⁻¹, over
     /// the samples added (`None` below two samples), for adaptive sampling.
     pub(crate) fn luminance_error(&self) -> Option<(f64, f64)> {

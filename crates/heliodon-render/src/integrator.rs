@@ -1122,5 +1122,7 @@ pub(crate) struct FirstHit {
     pub depth: f32,
 }
 
-pub use crate::cpu::{render, render_adaptive, AdaptiveSampling};
+pub use crate::cpu::{
+    render, render_adaptive, render_spread, spread_minimum, AdaptiveSampling, SPREAD_CAP,
+};
 pub use crate::film::RenderOutput;

@@ -810,13 +810,9 @@ fn the_denoiser_removes_noise_without_adding_error() {
     assert!(rms(&d, &exact) < 1e-6, "{}", rms(&d, &exact));
 }
 
-/// Adaptive sampling spends samples where the noise is: on the sunlit sphere and plane
-/// under a constant sky, sky pixels (no variance) stop after two batches while shaded ones
-/// go on; the image's mean stays within 1 % of the uniform render's at the most samples,
-/// with fewer samples in all.
-#[test]
-fn adaptive_sampling_stops_converged_pixels() {
-    use heliodon_render::integrator::{render_adaptive, AdaptiveSampling};
+/// A sphere on the ground under a sky and the sun, seen from 5 m: the adaptive and spread
+/// sampling tests' scene (sky, lit ground, shadow, penumbra).
+fn sunlit_sphere() -> RenderScene {
     let camera = Camera::look_at(
         Vec3A::new(0.0, 1.0, 5.0),
         Vec3A::new(0.0, 1.2, 0.0),
@@ -825,7 +821,7 @@ fn adaptive_sampling_stops_converged_pixels() {
         1.0,
     )
     .unwrap();
-    let scene = RenderScene {
+    RenderScene {
         geometry: SceneGeometry::new(vec![
             ground(100.0),
             Shape::Sphere(Sphere::new(Vec3A::new(0.0, 0.7, 0.0), 0.7).unwrap()),
@@ -842,7 +838,17 @@ fn adaptive_sampling_stops_converged_pixels() {
             Vec3A::splat(5.0),
         )),
         lights: LocalLights::default(),
-    };
+    }
+}
+
+/// Adaptive sampling spends samples where the noise is: on the sunlit sphere and plane
+/// under a constant sky, sky pixels (no variance) stop after two batches while shaded ones
+/// go on; the image's mean stays within 1 % of the uniform render's at the most samples,
+/// with fewer samples in all.
+#[test]
+fn adaptive_sampling_stops_converged_pixels() {
+    use heliodon_render::integrator::{render_adaptive, AdaptiveSampling};
+    let scene = sunlit_sphere();
     let s = RenderSettings {
         width: 24,
         height: 24,
@@ -862,6 +868,69 @@ fn adaptive_sampling_stops_converged_pixels() {
     assert!(total < 128 * 24 * 24 / 2, "{total}");
     let (a, b) = (mean(&out), mean(&uniform));
     assert!((a[1] / b[1] - 1.0).abs() < 0.01, "{a:?} vs {b:?}");
+}
+
+/// Spread sampling spends the mean spp where the noise is: on the sunlit sphere under the
+/// sky, sky pixels (no variance) take the minimum while the penumbra and the shaded sphere
+/// take up to four times the mean, the samples average to the mean within 25 % (the
+/// pilot's 64 pixels predict it), the image's mean is the uniform render's within 1 %, and
+/// its squared error against a 256-spp render is below the uniform render's at the same
+/// mean (Neyman allocation lowers the image's error for the same samples).
+#[test]
+fn spread_sampling_lowers_the_error_for_the_same_samples() {
+    use heliodon_render::integrator::{render_spread, spread_minimum, SPREAD_CAP};
+    let scene = sunlit_sphere();
+    let s = RenderSettings {
+        width: 32,
+        height: 32,
+        ..settings(32)
+    };
+    let (out, counts) = render_spread(&scene, &s, &|_| {});
+    let uniform = render(&scene, &s, &|_| {});
+    let reference = render(
+        &scene,
+        &RenderSettings {
+            spp: 256,
+            seed: 77,
+            ..s
+        },
+        &|_| {},
+    );
+    // The top row sees only the sky.
+    let minimum = spread_minimum(32);
+    assert!(
+        counts[..32].iter().all(|&n| n == minimum),
+        "{:?}",
+        &counts[..32]
+    );
+    assert!(counts.iter().any(|&n| n > 64), "{counts:?}");
+    assert!(counts.iter().all(|&n| n <= 32 * SPREAD_CAP), "{counts:?}");
+    let mean_spp = f64::from(counts.iter().sum::<u32>()) / counts.len() as f64;
+    assert!((mean_spp / 32.0 - 1.0).abs() < 0.25, "{mean_spp}");
+    let (a, b) = (mean(&out), mean(&uniform));
+    assert!((a[1] / b[1] - 1.0).abs() < 0.01, "{a:?} vs {b:?}");
+    let mse = |o: &RenderOutput| {
+        o.image
+            .data()
+            .iter()
+            .zip(reference.image.data())
+            .map(|(&x, &r)| f64::from(x - r).powi(2))
+            .sum::<f64>()
+    };
+    let (spread, fixed) = (mse(&out), mse(&uniform));
+    assert!(
+        spread < 0.8 * fixed,
+        "spread {spread} vs uniform {fixed} at {mean_spp} spp"
+    );
+    // At a mean of 4 the minimum is 2 and the rest goes by twos, up to 16.
+    let few = RenderSettings { spp: 4, ..s };
+    let (_, counts) = render_spread(&scene, &few, &|_| {});
+    assert!(counts[..32].iter().all(|&n| n == 2), "{:?}", &counts[..32]);
+    assert!(
+        counts.iter().all(|&n| n % 2 == 0 && (2..=16).contains(&n)),
+        "{counts:?}"
+    );
+    assert!(counts.iter().any(|&n| n > 4), "{counts:?}");
 }
 
 /// The denoiser leaves holdout pixels alone: they show the photograph behind them (here

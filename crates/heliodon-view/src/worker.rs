@@ -504,6 +504,7 @@ fn start(source: &Source, generation: u32, params: ViewParams) -> Result<Accumul
 fn batch_equivalent(mut table: toml::Table) -> toml::Table {
     if let Some(film) = table.get_mut("film").and_then(toml::Value::as_table_mut) {
         film.remove("adaptive_error");
+        film.remove("spread");
         film.remove("denoise");
     }
     table

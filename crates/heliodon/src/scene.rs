@@ -8,8 +8,8 @@ use heliodon_image::RgbImage;
 use heliodon_render::cpu::ProgressiveFilm;
 use heliodon_render::denoise::{denoise, DenoiseOptions};
 use heliodon_render::integrator::{
-    render, render_adaptive, AdaptiveSampling, EnvironmentEstimator, HoldoutMode, RenderScene,
-    RenderSettings,
+    render, render_adaptive, render_spread, AdaptiveSampling, EnvironmentEstimator, HoldoutMode,
+    RenderOutput, RenderScene, RenderSettings,
 };
 use heliodon_render::lights::local::LightSampler;
 use heliodon_render::scene::build::{
@@ -64,6 +64,8 @@ pub struct RenderOptions {
     pub denoise: bool,
     /// Adaptive sampling's relative error instead of `[film] adaptive_error`.
     pub adaptive_error: Option<f64>,
+    /// Spread the samples by noise (also on with `[film] spread = true`).
+    pub spread: bool,
 }
 
 /// What is done beyond plain sampling: adaptive sampling and denoising, from the scene's
@@ -74,6 +76,9 @@ pub struct Refinement {
     pub denoise: bool,
     /// Adaptive sampling up to the settings' spp.
     pub adaptive: Option<AdaptiveSampling>,
+    /// Spread sampling: the settings' spp is the mean a pixel takes
+    /// ([`heliodon_render::integrator::render_spread`]).
+    pub spread: bool,
 }
 
 impl Default for RenderOptions {
@@ -88,6 +93,7 @@ impl Default for RenderOptions {
             preview: false,
             denoise: false,
             adaptive_error: None,
+            spread: false,
         }
     }
 }
@@ -385,9 +391,18 @@ impl Scene {
             }),
             None => None,
         };
+        let spread = options.spread || f.spread;
+        if spread && adaptive.is_some() {
+            return Err(crate::error::input(
+                "film.spread (--spread) and film.adaptive_error (--adaptive) cannot be used \
+                 together: spread sampling spends a mean spp, adaptive sampling stops at an error"
+                    .to_string(),
+            ));
+        }
         Ok(Refinement {
             denoise: options.denoise || f.denoise,
             adaptive,
+            spread,
         })
     }
 
@@ -434,13 +449,13 @@ impl Scene {
             }
         };
         drop(held);
+        let counted = |(out, counts): (RenderOutput, Vec<u32>)| {
+            let total: u64 = counts.iter().map(|&n| u64::from(n)).sum();
+            (out, total as f64 / counts.len().max(1) as f64)
+        };
         let (mut out, mean_spp) = match &refinement.adaptive {
-            Some(adaptive) => {
-                let (out, counts) = render_adaptive(&scene, settings, adaptive, progress);
-                let total: u64 = counts.iter().map(|&n| u64::from(n)).sum();
-                let mean = total as f64 / counts.len().max(1) as f64;
-                (out, mean)
-            }
+            Some(adaptive) => counted(render_adaptive(&scene, settings, adaptive, progress)),
+            None if refinement.spread => counted(render_spread(&scene, settings, progress)),
             None => (render(&scene, settings, progress), f64::from(settings.spp)),
         };
         drop(scene);

@@ -207,6 +207,10 @@ pub struct FilmDescription {
     /// ([`crate::integrator::AdaptiveSampling`]); checked by the application layer.
     #[serde(default)]
     pub adaptive_error: Option<f64>,
+    /// Spread sampling: `spp` is the mean a pixel takes, spread over the image by the
+    /// pixels' noise ([`crate::integrator::render_spread`]); not with `adaptive_error`.
+    #[serde(default)]
+    pub spread: bool,
     /// Pixel reconstruction filter, one of [`crate::filter::Filter::NAMES`] (`box` when
     /// absent).
     #[serde(default)]

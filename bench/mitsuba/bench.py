@@ -348,14 +348,14 @@ def report(args):
     hel_spp = args.heliodon_spp or spp
     variant = "release, 2 threads" if hel_spp == spp else f"release, {hel_spp} spp"
     rows.append(("heliodon", variant, hel_spp, hel_time, hel.get("first", hel["seconds"][0]), hel_img))
-    if args.heliodon_adaptive_times:
-        # heliodon with adaptive sampling (compare.sh --heliodon-adaptive): its mean samples
-        # per pixel in the spp column, rounded.
-        with open(args.heliodon_adaptive_times) as f:
-            ad = json.load(f)
-        rows.append(("heliodon", f"adaptive {ad['relative_error']:g}, cap {ad['cap']}",
-                     round(float(np.median(ad["mean_spp"]))), float(np.median(ad["seconds"])),
-                     ad["first"], read_exr(os.path.join(work, ad["output"]))))
+    for path in args.heliodon_variant_times:
+        # heliodon with adaptive or spread sampling (compare.sh --heliodon-adaptive,
+        # --heliodon-spread): its mean samples per pixel in the spp column, rounded.
+        with open(path) as f:
+            v = json.load(f)
+        rows.append(("heliodon", v["label"], round(float(np.median(v["mean_spp"]))),
+                     float(np.median(v["seconds"])), v["first"],
+                     read_exr(os.path.join(work, v["output"]))))
     n_hel = len(rows)
     load_start = os.getloadavg()[0]
 
@@ -486,8 +486,7 @@ def own_table(args, rows, n_hel, ref_m):
     print(f"converged images: heliodon's mean {100 * (ref_h.mean() / ref_m.mean() - 1):+.2f}% "
           f"from Mitsuba's, RMS difference {model:.4f} of the mean (the noise of both taken out)")
     out["best"] = {"variant": best[0], "heliodon_over_this": eff_h / best[1]}
-    if n_hel > 1:
-        out["best"]["heliodon_adaptive_over_this"] = effs[1][0] / best[1]
+    out["best"]["heliodon_rows_over_this"] = {rows[i][1]: effs[i][0] / best[1] for i in range(n_hel)}
     out["converged_rel_rms_difference"] = model
     out["converged_mean_difference"] = float(ref_h.mean() / ref_m.mean() - 1)
     return out
@@ -574,9 +573,9 @@ def main():
     a.add_argument("--repeats", type=int, default=2)
     a.add_argument("--heliodon-spp", type=int, default=None,
                    help="samples per pixel of heliodon's image, if not the film's")
-    a.add_argument("--heliodon-adaptive-times", default=None,
-                   help="times of heliodon's adaptive-sampling runs (compare.sh "
-                        "--heliodon-adaptive): an extra heliodon row")
+    a.add_argument("--heliodon-variant-times", action="append", default=[],
+                   help="times of heliodon's runs with other sampling (compare.sh "
+                        "--heliodon-adaptive, --heliodon-spread): an extra heliodon row each")
     a.add_argument("--scalar", action="store_true")
     a.add_argument("--samplers", default="independent,multijitter,orthogonal,ldsampler",
                    help="Mitsuba samplers to time, comma-separated")

@@ -3,6 +3,7 @@
 # README.md), against Mitsuba's independent, multijitter, orthogonal and ldsampler samplers.
 #
 #   bench/mitsuba/compare.sh [--quick] [--no-rays] [--heliodon-spp N] [--heliodon-adaptive REL]
+#                            [--heliodon-spread]
 #                            [--scene hdri|sunsky|all]
 #
 # --quick: 256×256, 16 spp, reference 256 spp, one timed run each (a minute or so);
@@ -10,6 +11,8 @@
 # --no-rays: skip the ray-cast benchmarks (cargo bench and Mitsuba's ray_intersect).
 # --heliodon-adaptive REL: also time heliodon with adaptive sampling (--adaptive REL, at most
 #   4 × its spp a pixel), reported as a row of its own beside the fixed-spp one.
+# --heliodon-spread: also time heliodon with spread sampling (--spread: its spp as the mean a
+#   pixel takes, spread by the pixels' noise), another row of its own.
 # --heliodon-spp N: heliodon renders N samples per pixel (Mitsuba keeps the film's), for a
 #   comparison at equal error rather than equal samples.
 # --scene: which scene (default all: scene.toml as "hdri", then scene-sunsky.toml).
@@ -25,6 +28,7 @@ quick=0
 rays=1
 hspp=""
 adaptive=""
+spread=0
 scenes="hdri sunsky"
 repeats=""
 while [ $# -gt 0 ]; do
@@ -33,9 +37,10 @@ while [ $# -gt 0 ]; do
         --no-rays) rays=0 ;;
         --heliodon-spp) shift; hspp="${1:?--heliodon-spp needs a number}" ;;
         --heliodon-adaptive) shift; adaptive="${1:?--heliodon-adaptive needs a relative error}" ;;
+        --heliodon-spread) spread=1 ;;
         --scene) shift; case "${1:-}" in hdri|sunsky) scenes="$1" ;; all) ;; *) echo "--scene: hdri, sunsky or all" >&2; exit 2 ;; esac ;;
         --repeats) shift; repeats="${1:?--repeats needs a number}" ;;
-        *) echo "usage: $0 [--quick] [--no-rays] [--heliodon-spp N] [--heliodon-adaptive REL] [--scene hdri|sunsky|all] [--repeats N]" >&2; exit 2 ;;
+        *) echo "usage: $0 [--quick] [--no-rays] [--heliodon-spp N] [--heliodon-adaptive REL] [--heliodon-spread] [--scene hdri|sunsky|all] [--repeats N]" >&2; exit 2 ;;
     esac
     shift
 done
@@ -94,17 +99,22 @@ for scene in $scenes; do
     [ "${#rest[@]}" = 0 ] && rest=("$first")
     "$py" -c "import json,sys; json.dump({'first': float(sys.argv[1]), 'seconds': [float(x) for x in sys.argv[2:]]}, open('$times','w'))" "$first" "${rest[@]}"
 
-    # 5b. With --heliodon-adaptive REL: heliodon again with adaptive sampling, up to 4 × its
-    #     spp a pixel, the same warm-up and timed runs (mean spp from --json), a row of its own.
-    adaptive_args=()
-    if [ -n "$adaptive" ]; then
-        cap=$((4 * hspp))
-        echo "== $scene: heliodon render --adaptive $adaptive --spp $cap"
-        atimes="$work/heliodon_adaptive_times.json"
+    # 5b. heliodon's other samplings, each the same warm-up and timed runs (mean spp from
+    #     --json) and a row of its own: --heliodon-adaptive REL (adaptive sampling up to 4 × its
+    #     spp a pixel), --heliodon-spread (its spp as a mean, spread by noise).
+    variant_args=()
+    variants=()
+    [ -n "$adaptive" ] && variants+=("adaptive|adaptive $adaptive, cap $((4 * hspp))|--adaptive $adaptive --spp $((4 * hspp))")
+    [ "$spread" = 1 ] && variants+=("spread|spread, mean $hspp|--spread --spp $hspp")
+    for v in "${variants[@]}"; do
+        IFS='|' read -r slug label vargs <<< "$v"
+        echo "== $scene: heliodon render $vargs"
+        vtimes="$work/heliodon_${slug}_times.json"
         runs=()
         for i in $(seq 0 "$repeats"); do
-            r="$("$heliodon" render "$work/scene.toml" --adaptive "$adaptive" --spp "$cap" \
-                --threads "$threads" --overwrite --output "$work/heliodon_adaptive.exr" --json |
+            # shellcheck disable=SC2086 # vargs is a list of flags
+            r="$("$heliodon" render "$work/scene.toml" $vargs --threads "$threads" --overwrite \
+                --output "$work/heliodon_${slug}.exr" --json |
                 "$py" -c 'import json,sys; f=json.load(sys.stdin)["frames_rendered"][0]; print(f["seconds"], f["mean_spp"])')"
             echo "   run $i: ${r% *} s, ${r#* } spp a pixel"
             runs+=("$r")
@@ -113,15 +123,15 @@ for scene in $scenes; do
 import json, sys
 runs = [tuple(map(float, r.split())) for r in sys.argv[3:]]
 timed = runs[1:] or runs
-json.dump({'relative_error': float(sys.argv[1]), 'cap': int(sys.argv[2]), 'first': runs[0][0],
-           'seconds': [t for t, _ in timed], 'mean_spp': [n for _, n in timed],
-           'output': 'heliodon_adaptive.exr'}, open('$atimes', 'w'))" "$adaptive" "$cap" "${runs[@]}"
-        adaptive_args=(--heliodon-adaptive-times "$atimes")
-    fi
+json.dump({'label': sys.argv[1], 'first': runs[0][0], 'seconds': [t for t, _ in timed],
+           'mean_spp': [n for _, n in timed], 'output': sys.argv[2]}, open('$vtimes', 'w'))" \
+            "$label" "heliodon_${slug}.exr" "${runs[@]}"
+        variant_args+=(--heliodon-variant-times "$vtimes")
+    done
 
     # 6. Mitsuba renders with each sampler, reference, errors, the table.
     echo "== $scene: mitsuba 3"
-    "$py" "$here/bench.py" report "$work" --heliodon-times "$times" "${adaptive_args[@]}" --ref-spp "$ref_spp" \
+    "$py" "$here/bench.py" report "$work" --heliodon-times "$times" "${variant_args[@]}" --ref-spp "$ref_spp" \
         --heliodon-spp "$hspp" --label "$scene" --heliodon "$heliodon" \
         --repeats "$repeats" $([ "$quick" = 1 ] || echo --scalar) || status=$?
 done

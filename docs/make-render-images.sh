@@ -16,6 +16,8 @@ $h render examples/bunny-in-photo.toml --mkdir --force
 cp out/bunny-in-photo/photo.png docs/images/render-bunny-in-photo.png
 $h render examples/bunny-in-photo.toml --mkdir --force --holdout lecture
 cp out/bunny-in-photo/photo.png docs/images/render-bunny-in-photo-lecture-holdout.png
+$h render examples/bunny-in-photo.toml --mkdir --force --spread
+cp out/bunny-in-photo/photo_spp.png docs/images/render-bunny-in-photo-spread-spp.png
 $h render examples/terminator.toml --mkdir --force
 cp out/terminator/bunny.png docs/images/render-terminator-fix.png
 $h render examples/terminator.toml --mkdir --force --no-terminator-fix

@@ -1446,11 +1446,15 @@ fn denoise_lowers_the_noise_between_two_seeds() {
 }
 
 /// `--spread` (or `[film] spread = true`) spends the spp as a mean, reported in the JSON
-/// and the frame record; with `--adaptive` it is an error naming both.
+/// and the frame record, and writes the samples each pixel took as `_spp.png` (which a
+/// fixed-spp render does not); with `--adaptive` it is an error naming both.
 #[test]
 fn spread_sampling_reports_its_mean_and_refuses_adaptive() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("f.toml"), still_scene()).unwrap();
+    let spp_layer = dir.path().join("f_spp.png");
+    render_json_in(dir.path(), &["f.toml", "--spp", "32"]);
+    assert!(!spp_layer.exists());
     let spread = render_json_in(dir.path(), &["f.toml", "--spp", "32", "--spread"]);
     assert_eq!(spread["spread"], true);
     let mean = spread["frames_rendered"][0]["mean_spp"].as_f64().unwrap();
@@ -1462,6 +1466,33 @@ fn spread_sampling_reports_its_mean_and_refuses_adaptive() {
         serde_json::from_slice(&std::fs::read(dir.path().join("f.json")).unwrap()).unwrap();
     assert_eq!(record["spread"], true);
     assert_eq!(record["mean_spp"].as_f64(), Some(mean));
+    assert!(
+        record["layers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|l| l == "f_spp.png"),
+        "{record}"
+    );
+    // The layer's codes are the samples over the cap (4 × 32): their mean is the mean spp.
+    let options = heliodon_image::ReadOptions {
+        png: heliodon_image::PngTransfer::Encoded,
+        ..Default::default()
+    };
+    let counts =
+        heliodon_image::codec::read_with(&spp_layer, &heliodon_image::Limits::default(), &options)
+            .unwrap()
+            .image;
+    let fractions: Vec<f32> = counts.data().iter().step_by(3).copied().collect();
+    let layer_mean = fractions.iter().map(|&f| f64::from(f)).sum::<f64>() / fractions.len() as f64;
+    assert!(
+        (layer_mean * 128.0 - mean).abs() < 0.5,
+        "{layer_mean} × 128 vs {mean}"
+    );
+    assert!(
+        fractions.iter().any(|&f| f != fractions[0]),
+        "a uniform layer"
+    );
     std::fs::write(
         dir.path().join("f.toml"),
         still_scene().replace("spp = 8", "spp = 8\n    spread = true"),

@@ -9,7 +9,7 @@ use heliodon_render::cpu::ProgressiveFilm;
 use heliodon_render::denoise::{denoise, DenoiseOptions};
 use heliodon_render::integrator::{
     render, render_adaptive, render_spread, AdaptiveSampling, EnvironmentEstimator, HoldoutMode,
-    RenderOutput, RenderScene, RenderSettings,
+    RenderScene, RenderSettings, SPREAD_CAP,
 };
 use heliodon_render::lights::local::LightSampler;
 use heliodon_render::scene::build::{
@@ -114,6 +114,9 @@ pub struct Frame {
     pub discarded_samples: u64,
     /// Mean samples a pixel took (the spp, or fewer with adaptive sampling).
     pub mean_spp: f64,
+    /// With adaptive or spread sampling, the samples each pixel took over the most it could
+    /// (the spp with adaptive sampling, four times it with spread sampling), grey in [0, 1].
+    pub samples: Option<RgbImage>,
 }
 
 /// A frame's lights (sun, sky, environment), built by [`Scene::lights_builder`].
@@ -449,24 +452,39 @@ impl Scene {
             }
         };
         drop(held);
-        let counted = |(out, counts): (RenderOutput, Vec<u32>)| {
-            let total: u64 = counts.iter().map(|&n| u64::from(n)).sum();
-            (out, total as f64 / counts.len().max(1) as f64)
+        // Adaptive and spread sampling: the samples each pixel took, and the most it could.
+        let (mut out, counts) = match &refinement.adaptive {
+            Some(adaptive) => {
+                let (out, counts) = render_adaptive(&scene, settings, adaptive, progress);
+                (out, Some((counts, settings.spp)))
+            }
+            None if refinement.spread => {
+                let (out, counts) = render_spread(&scene, settings, progress);
+                (out, Some((counts, settings.spp.saturating_mul(SPREAD_CAP))))
+            }
+            None => (render(&scene, settings, progress), None),
         };
-        let (mut out, mean_spp) = match &refinement.adaptive {
-            Some(adaptive) => counted(render_adaptive(&scene, settings, adaptive, progress)),
-            None if refinement.spread => counted(render_spread(&scene, settings, progress)),
-            None => (render(&scene, settings, progress), f64::from(settings.spp)),
-        };
+        let mean_spp = counts
+            .as_ref()
+            .map_or(f64::from(settings.spp), |(counts, _)| {
+                let total: u64 = counts.iter().map(|&n| u64::from(n)).sum();
+                total as f64 / counts.len().max(1) as f64
+            });
         drop(scene);
         if refinement.denoise {
             out.image = denoise(&out, &DenoiseOptions::default())
                 .map_err(|e| crate::error::Error::Failed(e.to_string()))?;
         }
-        let mut alpha = RgbImage::new(out.image.width(), out.image.height());
-        for (px, a) in alpha.data_mut().chunks_exact_mut(3).zip(&out.alpha) {
-            px.fill(*a);
-        }
+        let grey = |values: &mut dyn Iterator<Item = f32>| {
+            let mut image = RgbImage::new(out.image.width(), out.image.height());
+            for (px, v) in image.data_mut().chunks_exact_mut(3).zip(values) {
+                px.fill(v);
+            }
+            image
+        };
+        let alpha = grey(&mut out.alpha.iter().copied());
+        let samples = counts
+            .map(|(counts, cap)| grey(&mut counts.iter().map(|&n| n as f32 / cap.max(1) as f32)));
         Ok(Frame {
             info,
             radiance: out.image,
@@ -475,6 +493,7 @@ impl Scene {
             sun_direction,
             discarded_samples: out.discarded_samples,
             mean_spp,
+            samples,
         })
     }
 

@@ -9,6 +9,7 @@
 //! | `out/day_0007.png` | tone mapped, 8-bit sRGB |
 //! | `out/day_0007_alpha.png` | coverage of the synthetic objects |
 //! | `out/day_0007_shadow.exr` | shadow matte, with holdouts only |
+//! | `out/day_0007_spp.png` | samples each pixel took over the most it could (white), with adaptive or spread sampling only |
 //! | `out/day_0007.json` | the frame's record: fingerprint, layers, time, sun; written last |
 //! | `out/day_sheet.png`, `out/day_anim.png` | contact sheet and animated PNG of all frames |
 //! | `out/day.mp4` | H.264 video of all frames, the local time burnt into each |
@@ -271,6 +272,9 @@ impl<'a> Sequence<'a> {
                 &self.linear_ext
             };
             out.push(self.layer_path(index, Some("shadow"), ext));
+        }
+        if self.refinement.adaptive.is_some() || self.refinement.spread {
+            out.push(self.layer_path(index, Some("spp"), "png"));
         }
         out
     }
@@ -540,6 +544,10 @@ impl<'a> Sequence<'a> {
                 &self.linear_ext
             };
             write_linear(&self.layer_path(index, Some("shadow"), ext), shadow)?;
+        }
+        if let Some(samples) = &frame.samples {
+            let path = self.layer_path(index, Some("spp"), "png");
+            write_png(&path, samples, Default::default()).map_err(|e| failed(&path, e))?;
         }
         let layers: Vec<String> = self
             .layers(index)

@@ -86,13 +86,14 @@ pub const SPREAD_CAP: u32 = 4;
 
 /// The samples every pixel takes under [`render_spread`] with a mean of `mean` a pixel,
 /// from which it estimates its noise: from a mean of 16 on a quarter of it in whole packets
-/// of eight (at least eight, at most half the mean), below that half the mean (at least 1).
+/// of eight (at least eight, at most half the mean), below that half the mean, but two (the
+/// fewest a spread is estimated from) where the mean allows.
 pub fn spread_minimum(mean: u32) -> u32 {
     let packet = PACKET_SIZE as u32;
     if mean >= 2 * packet {
         ((mean / 4).div_ceil(packet) * packet).max(packet)
     } else {
-        (mean / 2).max(1)
+        (mean / 2).max(2).min(mean)
     }
 }
 

@@ -922,6 +922,9 @@ fn spread_sampling_lowers_the_error_for_the_same_samples() {
         spread < 0.8 * fixed,
         "spread {spread} vs uniform {fixed} at {mean_spp} spp"
     );
+    // The minimum: a quarter in packets of eight from a mean of 16, else half, at least two.
+    let minima = [1, 2, 3, 4, 16, 64, 100].map(spread_minimum);
+    assert_eq!(minima, [1, 2, 2, 2, 8, 16, 32]);
     // At a mean of 4 the minimum is 2 and the rest goes by twos, up to 16.
     let few = RenderSettings { spp: 4, ..s };
     let (_, counts) = render_spread(&scene, &few, &|_| {});

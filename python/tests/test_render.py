@@ -188,3 +188,24 @@ def test_ctrl_c_interrupts_a_render():
     assert time.perf_counter() - start < 5.0
     # The module still renders afterwards.
     assert heliodon.render(SCENE, spp=1).radiance.shape == (16, 24, 3)
+
+
+def test_spread_spends_the_spp_as_a_mean_and_matches_the_cli(cli, tmp_path):
+    """``spread=True`` is ``heliodon render --spread``: the same pixels at the same seed and
+    spp, a mean spp near the spp that is not every pixel's, and with ``adaptive_error`` in the
+    scene a ValueError naming both."""
+    path = tmp_path / "scene.toml"
+    path.write_text(SCENE)
+    frame = heliodon.render(str(path), spp=16, seed=5, spread=True, progress=None)
+    mean = frame.metadata["mean_spp"]
+    assert 8 <= mean <= 64 and mean != 16, mean
+    fixed = heliodon.render(str(path), spp=16, seed=5, progress=None)
+    assert not np.array_equal(frame.radiance, fixed.radiance)
+    subprocess.run([cli, "render", str(path), "--spp", "16", "--seed", "5", "--spread", "--overwrite"],
+                   check=True, capture_output=True, cwd=tmp_path)
+    exr, _ = heliodon.image.read(tmp_path / "frame.exr")
+    assert np.array_equal(frame.radiance, exr)
+    scene = heliodon.Scene(SCENE)
+    scene.film["adaptive_error"] = 0.05
+    with pytest.raises(ValueError, match="--spread"):
+        scene.render(spp=16, spread=True, progress=None)

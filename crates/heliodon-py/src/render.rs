@@ -192,7 +192,7 @@ fn frame_to_python(py: Python<'_>, frame: Frame, spp: u32, seed: u64) -> PyResul
 /// finished and checks for signals: Ctrl-C (or an exception from `progress`) stops the
 /// render within about a row and raises.
 #[pyfunction]
-#[pyo3(signature = (scene, is_path, base, frames=None, spp=None, seed=None, threads=None, progress=None))]
+#[pyo3(signature = (scene, is_path, base, frames=None, spp=None, seed=None, threads=None, progress=None, spread=false))]
 #[allow(clippy::too_many_arguments)]
 fn render_frames<'py>(
     py: Python<'py>,
@@ -204,6 +204,7 @@ fn render_frames<'py>(
     seed: Option<u64>,
     threads: Option<usize>,
     progress: Option<Bound<'py, PyAny>>,
+    spread: bool,
 ) -> PyResult<Vec<PyFrame<'py>>> {
     if let Some(n) = threads {
         if n == 0 || n > 1024 {
@@ -224,6 +225,7 @@ fn render_frames<'py>(
     let options = RenderOptions {
         spp,
         seed,
+        spread,
         ..RenderOptions::default()
     };
     let settings = scene.settings(&options).map_err(facade_error)?;

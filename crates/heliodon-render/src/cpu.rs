@@ -70,12 +70,13 @@ pub fn render_spread(
     let filter = FilterSampler::new(settings.filter);
     let mean = settings.spp.max(1);
     let minimum = spread_minimum(mean);
+    let cap = mean.saturating_mul(SPREAD_CAP);
     let stop = Stop::Spread {
-        factor: spread_factor(scene, settings, &filter),
+        factor: spread_factor(scene, settings, &filter, minimum, cap),
         minimum,
     };
     let settings = RenderSettings {
-        spp: mean.saturating_mul(SPREAD_CAP),
+        spp: cap,
         ..*settings
     };
     render_pixels(scene, &settings, stop, progress)
@@ -103,16 +104,20 @@ const PILOT_STRIDE: u32 = 4;
 const PILOT_SEED: u64 = 0x7069_6c6f_7421_7370;
 
 /// `k` of [`render_spread`]: the pilot pixels' standard deviations `σᵢ` (of their samples'
-/// luminance, from [`spread_minimum`] samples each) and the smallest `k` for which the mean
-/// of their targets ([`spread_target`] of `k σᵢ`) reaches the settings' spp, by bisection
-/// (the mean grows with `k`).
+/// luminance, from `minimum` samples each) and the smallest `k` for which the mean of their
+/// targets ([`spread_target`] of `k σᵢ`, between `minimum` and `cap`) reaches the settings'
+/// spp, by bisection (the mean grows with `k`).
 /// Infinite when even the cap for every noisy pixel stays under the mean; 0 when no pilot
 /// pixel is noisy.
-fn spread_factor(scene: &RenderScene, settings: &RenderSettings, filter: &FilterSampler) -> f64 {
+fn spread_factor(
+    scene: &RenderScene,
+    settings: &RenderSettings,
+    filter: &FilterSampler,
+    minimum: u32,
+    cap: u32,
+) -> f64 {
     let (w, h) = (settings.width.max(1), settings.height.max(1));
     let mean = settings.spp.max(1);
-    let minimum = spread_minimum(mean);
-    let cap = mean.saturating_mul(SPREAD_CAP);
     let pilot = RenderSettings {
         seed: settings.seed ^ PILOT_SEED,
         ..*settings

@@ -119,6 +119,15 @@ pub struct Frame {
     pub samples: Option<RgbImage>,
 }
 
+/// A `width × height` grey image of `values`, row-major (a layer written as a PNG).
+fn grey_image(width: u32, height: u32, values: impl Iterator<Item = f32>) -> RgbImage {
+    let mut image = RgbImage::new(width, height);
+    for (px, v) in image.data_mut().chunks_exact_mut(3).zip(values) {
+        px.fill(v);
+    }
+    image
+}
+
 /// A frame's lights (sun, sky, environment), built by [`Scene::lights_builder`].
 pub struct Lights(FrameLights);
 
@@ -475,16 +484,11 @@ impl Scene {
             out.image = denoise(&out, &DenoiseOptions::default())
                 .map_err(|e| crate::error::Error::Failed(e.to_string()))?;
         }
-        let grey = |values: &mut dyn Iterator<Item = f32>| {
-            let mut image = RgbImage::new(out.image.width(), out.image.height());
-            for (px, v) in image.data_mut().chunks_exact_mut(3).zip(values) {
-                px.fill(v);
-            }
-            image
-        };
-        let alpha = grey(&mut out.alpha.iter().copied());
-        let samples = counts
-            .map(|(counts, cap)| grey(&mut counts.iter().map(|&n| n as f32 / cap.max(1) as f32)));
+        let (w, h) = (out.image.width(), out.image.height());
+        let alpha = grey_image(w, h, out.alpha.iter().copied());
+        let samples = counts.map(|(counts, cap)| {
+            grey_image(w, h, counts.iter().map(|&n| n as f32 / cap.max(1) as f32))
+        });
         Ok(Frame {
             info,
             radiance: out.image,

@@ -3,7 +3,7 @@
 # README.md), against Mitsuba's independent, multijitter, orthogonal and ldsampler samplers.
 #
 #   bench/mitsuba/compare.sh [--quick] [--no-rays] [--heliodon-spp N] [--heliodon-adaptive REL]
-#                            [--heliodon-spread]
+#                            [--heliodon-spread] [--heliodon-splits N]
 #                            [--scene hdri|sunsky|all]
 #
 # --quick: 256×256, 16 spp, reference 256 spp, one timed run each (a minute or so);
@@ -13,6 +13,8 @@
 #   4 × its spp a pixel), reported as a row of its own beside the fixed-spp one.
 # --heliodon-spread: also time heliodon with spread sampling (--spread: its spp as the mean a
 #   pixel takes, spread by the pixels' noise), another row of its own.
+# --heliodon-splits N: also time heliodon with N paths a camera sample from its first hit
+#   (--splits N), a row of its own, and with --heliodon-spread one with both.
 # --heliodon-spp N: heliodon renders N samples per pixel (Mitsuba keeps the film's), for a
 #   comparison at equal error rather than equal samples.
 # --scene: which scene (default all: scene.toml as "hdri", then scene-sunsky.toml).
@@ -29,6 +31,7 @@ rays=1
 hspp=""
 adaptive=""
 spread=0
+splits=""
 scenes="hdri sunsky"
 repeats=""
 while [ $# -gt 0 ]; do
@@ -38,9 +41,10 @@ while [ $# -gt 0 ]; do
         --heliodon-spp) shift; hspp="${1:?--heliodon-spp needs a number}" ;;
         --heliodon-adaptive) shift; adaptive="${1:?--heliodon-adaptive needs a relative error}" ;;
         --heliodon-spread) spread=1 ;;
+        --heliodon-splits) shift; splits="${1:?--heliodon-splits needs a number}" ;;
         --scene) shift; case "${1:-}" in hdri|sunsky) scenes="$1" ;; all) ;; *) echo "--scene: hdri, sunsky or all" >&2; exit 2 ;; esac ;;
         --repeats) shift; repeats="${1:?--repeats needs a number}" ;;
-        *) echo "usage: $0 [--quick] [--no-rays] [--heliodon-spp N] [--heliodon-adaptive REL] [--heliodon-spread] [--scene hdri|sunsky|all] [--repeats N]" >&2; exit 2 ;;
+        *) echo "usage: $0 [--quick] [--no-rays] [--heliodon-spp N] [--heliodon-adaptive REL] [--heliodon-spread] [--heliodon-splits N] [--scene hdri|sunsky|all] [--repeats N]" >&2; exit 2 ;;
     esac
     shift
 done
@@ -101,11 +105,15 @@ for scene in $scenes; do
 
     # 5b. heliodon's other samplings, each the same warm-up and timed runs (mean spp from
     #     --json) and a row of its own: --heliodon-adaptive REL (adaptive sampling up to 4 × its
-    #     spp a pixel), --heliodon-spread (its spp as a mean, spread by noise).
+    #     spp a pixel), --heliodon-spread (its spp as a mean, spread by noise), --heliodon-splits N
+    #     (N paths a camera sample from its first hit; with --heliodon-spread, also both).
     variant_args=()
     variants=()
     [ -n "$adaptive" ] && variants+=("adaptive|adaptive $adaptive, cap $((4 * hspp))|--adaptive $adaptive --spp $((4 * hspp))")
     [ "$spread" = 1 ] && variants+=("spread|spread, mean $hspp|--spread --spp $hspp")
+    [ -n "$splits" ] && variants+=("splits|splits $splits|--splits $splits --spp $hspp")
+    [ -n "$splits" ] && [ "$spread" = 1 ] &&
+        variants+=("spread_splits|spread, mean $hspp, splits $splits|--spread --splits $splits --spp $hspp")
     for v in "${variants[@]}"; do
         IFS='|' read -r slug label vargs <<< "$v"
         echo "== $scene: heliodon render $vargs"

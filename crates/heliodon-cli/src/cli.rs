@@ -235,6 +235,12 @@ pub struct RenderArgs {
     /// --adaptive).
     #[arg(long)]
     pub spread: bool,
+    /// Paths each camera sample continues from the surface it hits, e.g. 4: the camera ray
+    /// and its light samples are shared, each path draws its own bounce (overrides
+    /// [film].splits, default 1). Lowers the error for the time where the light bounced
+    /// off other surfaces is most of the noise (open scenes under a sun).
+    #[arg(long, value_name = "N")]
+    pub splits: Option<u32>,
     /// How a shading point chooses among the lamps and emissive shapes: power or nearby
     /// (power over squared distance; overrides [film].light_sampler, default nearby).
     #[arg(long, value_name = "NAME")]

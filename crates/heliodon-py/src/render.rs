@@ -166,7 +166,11 @@ type PyFrame<'py> = (
     Bound<'py, PyDict>,
 );
 
-fn frame_to_python(py: Python<'_>, frame: Frame, spp: u32, seed: u64) -> PyResult<PyFrame<'_>> {
+fn frame_to_python(
+    py: Python<'_>,
+    frame: Frame,
+    (spp, seed, splits): (u32, u64, u32),
+) -> PyResult<PyFrame<'_>> {
     let metadata = PyDict::new(py);
     metadata.set_item("frame", frame.info.index)?;
     metadata.set_item("time", frame.info.time.map(|t| t.to_rfc3339()))?;
@@ -174,6 +178,7 @@ fn frame_to_python(py: Python<'_>, frame: Frame, spp: u32, seed: u64) -> PyResul
     metadata.set_item("spp", spp)?;
     metadata.set_item("mean_spp", frame.mean_spp)?;
     metadata.set_item("seed", seed)?;
+    metadata.set_item("splits", splits)?;
     metadata.set_item("discarded_samples", frame.discarded_samples)?;
     let (w, h) = (frame.alpha.width() as usize, frame.alpha.height() as usize);
     let alpha: Vec<f32> = frame.alpha.data().iter().step_by(3).copied().collect();
@@ -192,7 +197,7 @@ fn frame_to_python(py: Python<'_>, frame: Frame, spp: u32, seed: u64) -> PyResul
 /// finished and checks for signals: Ctrl-C (or an exception from `progress`) stops the
 /// render within about a row and raises.
 #[pyfunction]
-#[pyo3(signature = (scene, is_path, base, frames=None, spp=None, seed=None, threads=None, progress=None, spread=false))]
+#[pyo3(signature = (scene, is_path, base, frames=None, spp=None, seed=None, threads=None, progress=None, spread=false, splits=None))]
 #[allow(clippy::too_many_arguments)]
 fn render_frames<'py>(
     py: Python<'py>,
@@ -205,6 +210,7 @@ fn render_frames<'py>(
     threads: Option<usize>,
     progress: Option<Bound<'py, PyAny>>,
     spread: bool,
+    splits: Option<u32>,
 ) -> PyResult<Vec<PyFrame<'py>>> {
     if let Some(n) = threads {
         if n == 0 || n > 1024 {
@@ -226,6 +232,7 @@ fn render_frames<'py>(
         spp,
         seed,
         spread,
+        splits,
         ..RenderOptions::default()
     };
     let settings = scene.settings(&options).map_err(facade_error)?;
@@ -284,7 +291,7 @@ fn render_frames<'py>(
     }
     rendered
         .into_iter()
-        .map(|f| frame_to_python(py, f, settings.spp, settings.seed))
+        .map(|f| frame_to_python(py, f, (settings.spp, settings.seed, settings.splits)))
         .collect()
 }
 

@@ -34,7 +34,7 @@
 
 use glam::Vec3A;
 
-use crate::bsdf::Material;
+use crate::bsdf::{BsdfSample, Material};
 use crate::camera::Camera;
 use crate::filter::Filter;
 use crate::geometry::terminator::offset_ray_origin;
@@ -125,6 +125,13 @@ pub struct RenderSettings {
     pub rr_depth: u32,
     /// The pixel reconstruction filter ([`crate::filter`]).
     pub filter: Filter,
+    /// Paths each camera sample continues from the surface its camera ray hits (≥ 1;
+    /// splitting, Arvo & Kirk 1990, "Particle Transport and Image Synthesis", SIGGRAPH,
+    /// §4.2): the camera ray, its hit and its light samples are shared, each branch draws
+    /// its own BSDF sample and everything after it, and their mean is the sample's
+    /// indirect light. Where the indirect light is most of the noise but little of the
+    /// cost (open scenes under a sun), a few branches lower the error for the time.
+    pub splits: u32,
 }
 
 impl Default for RenderSettings {
@@ -141,13 +148,26 @@ impl Default for RenderSettings {
             terminator_fix: true,
             rr_depth: 4,
             filter: Filter::default(),
+            splits: 1,
         }
     }
+}
+
+/// Where a BSDF sample leads ([`RenderScene::continuation`]).
+struct Continuation {
+    /// Radiance to add (times the throughput so far): the control variate's share along a
+    /// sample that ends below the facet.
+    control: Vec3A,
+    /// The next segment: throughput factor, MIS state and ray; `None` where the path ends.
+    next: Option<(Vec3A, Previous, Ray)>,
 }
 
 /// State of the previous path vertex, for MIS when a ray reaches a light.
 #[derive(Clone, Copy)]
 struct Previous {
+    /// The BSDF sample's density, sr⁻¹, times the number of BSDF samples its vertex took
+    /// ([`RenderSettings::splits`]): `n p`, the BSDF strategy's share in the MIS weights
+    /// (Veach 1997, eq. 9.13, for unequal sample counts).
     pdf: f32,
     delta: bool,
     /// Whether the vertex drew its environment sample from the upper-hemisphere table
@@ -468,20 +488,27 @@ impl RenderScene {
     }
 
     /// The light samples' contributions (shadow rays, BSDF, MIS): sun, then environment.
-    fn finish_direct(&self, s: &Shading, drawn: &DrawnLights, settings: &RenderSettings) -> Vec3A {
+    /// `bsdf_samples` is the number of BSDF samples the vertex takes, for the MIS weights.
+    fn finish_direct(
+        &self,
+        s: &Shading,
+        drawn: &DrawnLights,
+        settings: &RenderSettings,
+        bsdf_samples: f32,
+    ) -> Vec3A {
         let mut l = Vec3A::ZERO;
         if let Some(ls) = &drawn.sun {
-            l += self.light_sample_contribution(s, ls, settings);
+            l += self.light_sample_contribution(s, ls, settings, bsdf_samples);
         }
         if let Some(ls) = &drawn.environment {
             l += if drawn.env_alpha > 0.0 {
-                self.controlled_light_sample(s, ls, drawn.env_alpha)
+                self.controlled_light_sample(s, ls, drawn.env_alpha, bsdf_samples)
             } else {
-                self.light_sample_contribution(s, ls, settings)
+                self.light_sample_contribution(s, ls, settings, bsdf_samples)
             };
         }
         if let Some(ls) = &drawn.local {
-            l += self.light_sample_contribution(s, ls, settings);
+            l += self.light_sample_contribution(s, ls, settings, bsdf_samples);
         }
         if let Some(lecture) = drawn.lecture {
             l += lecture;
@@ -492,7 +519,13 @@ impl RenderScene {
     /// The environment light sample's term under the control variate with `alpha`
     /// ([`RenderScene::control_variate`]): `(f cos V − α g) L w / p`, MIS-weighted, where `g =
     /// ρ/π max(d_y, 0)` is the unoccluded upward surface whose integral the vertex added.
-    fn controlled_light_sample(&self, s: &Shading, ls: &LightSample, alpha: f32) -> Vec3A {
+    fn controlled_light_sample(
+        &self,
+        s: &Shading,
+        ls: &LightSample,
+        alpha: f32,
+        bsdf_samples: f32,
+    ) -> Vec3A {
         let (wi, radiance, pdf) = (ls.wi, ls.radiance, ls.pdf);
         let Material::Diffuse(diffuse) = s.material else {
             return Vec3A::ZERO;
@@ -513,17 +546,21 @@ impl RenderScene {
         if term == Vec3A::ZERO {
             return Vec3A::ZERO;
         }
-        let w = power_heuristic(ls.mis_pdf, s.material.pdf(s.wo_local, wi_local));
+        let w = power_heuristic(
+            ls.mis_pdf,
+            bsdf_samples * s.material.pdf(s.wo_local, wi_local),
+        );
         term * radiance * (w / pdf)
     }
 
-    /// `f cos L / pdf` for one light sample, MIS-weighted (with its `mis_pdf`), zero when
-    /// occluded.
+    /// `f cos L / pdf` for one light sample, MIS-weighted (with its `mis_pdf`, against
+    /// `bsdf_samples` BSDF samples at the vertex), zero when occluded.
     fn light_sample_contribution(
         &self,
         s: &Shading,
         ls: &LightSample,
         settings: &RenderSettings,
+        bsdf_samples: f32,
     ) -> Vec3A {
         let (wi, radiance, pdf) = (ls.wi, ls.radiance, ls.pdf);
         // Below the geometric surface a light is only reachable with the terminator fix: from
@@ -546,7 +583,10 @@ impl RenderScene {
             return Vec3A::ZERO;
         }
         let w = if settings.mis {
-            power_heuristic(ls.mis_pdf, s.material.pdf(s.wo_local, wi_local))
+            power_heuristic(
+                ls.mis_pdf,
+                bsdf_samples * s.material.pdf(s.wo_local, wi_local),
+            )
         } else {
             1.0
         };
@@ -654,58 +694,150 @@ impl RenderScene {
             if env_alpha > 0.0 {
                 l += beta * env_alpha * self.upward_light(&s);
             }
-            let u = sampler.get_2d(SampleUse::Bsdf);
-            let u_lobe = if s.material.samples_lobe() {
-                sampler.get_1d(SampleUse::BsdfLobe)
+            let splits = if camera && depth == 0 {
+                settings.splits.max(1)
             } else {
-                0.0
+                1
             };
-            let sampled = s.material.sample(s.wo_local, u, u_lobe);
-            if let Some(drawn) = &drawn {
-                l += beta * self.finish_direct(&s, drawn, settings);
-            }
-            let Some(bs) = sampled else {
-                break;
-            };
-            let wi = s.frame.to_world(bs.wi);
-            let reflecting = wi.dot(s.ng) > 0.0;
-            // The control variate's `g / (f cos)` along the BSDF sample: `α d_y⁺ / cos θ_n`.
-            let env_control = if env_alpha > 0.0 && bs.wi.z > 0.0 {
-                env_alpha * wi.y.max(0.0) / bs.wi.z
-            } else {
-                0.0
-            };
-            if !s.material.transmits() && !reflecting {
-                if env_control != 0.0 {
-                    // The path ends below the facet; its BSDF sample still takes the control
-                    // variate's share off (the ray cannot continue to do it).
-                    if let Some(env) = &self.environment {
-                        let (le, pdf) = env.eval_pdf(wi, upper);
-                        l -= beta * bs.weight * le * (power_heuristic(bs.pdf, pdf) * env_control);
+            if splits > 1 {
+                // Splitting: each branch takes its own BSDF sample and path from here, on a
+                // stream of its own, and counts 1/n (the vertex's light samples, drawn once,
+                // weigh against all n BSDF samples).
+                if let Some(drawn) = &drawn {
+                    l += beta * self.finish_direct(&s, drawn, settings, splits as f32);
+                }
+                let share = beta / splits as f32;
+                for k in 0..splits {
+                    let mut branch = sampler.branch(k, splits);
+                    let sampled = self.sample_bsdf(&s, &mut branch);
+                    let Some(bs) = sampled else { continue };
+                    let step = self.continuation(
+                        &s,
+                        &bs,
+                        upper,
+                        env_alpha,
+                        splits,
+                        &mut branch,
+                        (beta, depth),
+                        settings,
+                    );
+                    l += share * step.control;
+                    if let Some((weight, prev, ray)) = step.next {
+                        let start = PathStart {
+                            ray,
+                            first: None,
+                            depth: depth + 1,
+                            prev,
+                            camera: false,
+                        };
+                        l += share * weight * self.radiance(start, &mut branch, settings);
                     }
                 }
                 break;
             }
-            beta *= bs.weight;
-            prev = Previous {
-                pdf: bs.pdf,
-                delta: bs.delta,
-                upper_env: upper,
-                env_control,
-                point: s.shadow_origin,
-            };
-            depth += 1;
-            if depth >= settings.rr_depth {
-                let survive = beta.max_element().min(0.95);
-                if sampler.get_1d(SampleUse::Roulette) >= survive {
-                    break;
-                }
-                beta /= survive;
+            let sampled = self.sample_bsdf(&s, sampler);
+            if let Some(drawn) = &drawn {
+                l += beta * self.finish_direct(&s, drawn, settings, 1.0);
             }
-            let side = if wi.dot(s.ng) >= 0.0 { s.ng } else { -s.ng };
-            ray = Ray::infinite(offset_ray_origin(s.point, side, s.point_error), wi);
+            let Some(bs) = sampled else {
+                break;
+            };
+            let step = self.continuation(
+                &s,
+                &bs,
+                upper,
+                env_alpha,
+                1,
+                sampler,
+                (beta, depth),
+                settings,
+            );
+            l += beta * step.control;
+            let Some((weight, next_prev, next_ray)) = step.next else {
+                break;
+            };
+            beta *= weight;
+            prev = next_prev;
+            ray = next_ray;
+            depth += 1;
         }
         l
+    }
+
+    /// The BSDF sample at vertex `s` from the sampler's current bounce.
+    #[inline]
+    fn sample_bsdf(&self, s: &Shading, sampler: &mut PathSampler) -> Option<BsdfSample> {
+        let u = sampler.get_2d(SampleUse::Bsdf);
+        let u_lobe = if s.material.samples_lobe() {
+            sampler.get_1d(SampleUse::BsdfLobe)
+        } else {
+            0.0
+        };
+        s.material.sample(s.wo_local, u, u_lobe)
+    }
+
+    /// What the BSDF sample `bs` of vertex `s` (at bounce `depth`, one of `bsdf_samples`
+    /// there) leads to: the control variate's share of its direction when the path ends
+    /// below the facet, and otherwise the throughput factor, MIS state and ray of the next
+    /// segment, unless Russian roulette (from `sampler`'s current bounce, on the path's
+    /// throughput `beta` up to `s` times the sample's weight) ends the path.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn continuation(
+        &self,
+        s: &Shading,
+        bs: &BsdfSample,
+        upper: bool,
+        env_alpha: f32,
+        bsdf_samples: u32,
+        sampler: &mut PathSampler,
+        (beta, depth): (Vec3A, u32),
+        settings: &RenderSettings,
+    ) -> Continuation {
+        let mut step = Continuation {
+            control: Vec3A::ZERO,
+            next: None,
+        };
+        let wi = s.frame.to_world(bs.wi);
+        let reflecting = wi.dot(s.ng) > 0.0;
+        let mis_pdf = bsdf_samples as f32 * bs.pdf;
+        // The control variate's `g / (f cos)` along the BSDF sample: `α d_y⁺ / cos θ_n`.
+        let env_control = if env_alpha > 0.0 && bs.wi.z > 0.0 {
+            env_alpha * wi.y.max(0.0) / bs.wi.z
+        } else {
+            0.0
+        };
+        if !s.material.transmits() && !reflecting {
+            if env_control != 0.0 {
+                // The path ends below the facet; its BSDF sample still takes the control
+                // variate's share off (the ray cannot continue to do it).
+                if let Some(env) = &self.environment {
+                    let (le, pdf) = env.eval_pdf(wi, upper);
+                    step.control =
+                        -(bs.weight * le * (power_heuristic(mis_pdf, pdf) * env_control));
+                }
+            }
+            return step;
+        }
+        let mut weight = bs.weight;
+        let prev = Previous {
+            pdf: mis_pdf,
+            delta: bs.delta,
+            upper_env: upper,
+            env_control,
+            point: s.shadow_origin,
+        };
+        if depth + 1 >= settings.rr_depth {
+            let survive = (beta * weight).max_element().min(0.95);
+            if sampler.get_1d(SampleUse::Roulette) >= survive {
+                return step;
+            }
+            weight /= survive;
+        }
+        let side = if wi.dot(s.ng) >= 0.0 { s.ng } else { -s.ng };
+        let ray = Ray::infinite(offset_ray_origin(s.point, side, s.point_error), wi);
+        step.next = Some((weight, prev, ray));
+        step
     }
 
     /// First hit of a ray that ignores nothing, and whether a holdout surface blocks it
@@ -791,7 +923,7 @@ impl RenderScene {
         // `L_with` only (sampled as at any vertex, so that BSDF rays that hit an emitter
         // weigh against it in `radiance`).
         if let Some(ls) = self.sample_local_light(s.shadow_origin, sampler) {
-            delta += self.light_sample_contribution(s, &ls, settings);
+            delta += self.light_sample_contribution(s, &ls, settings, 1.0);
         }
         // A BSDF ray sees the lights in `without`; where it hits a synthetic object, `with`
         // sees the object instead.
@@ -889,7 +1021,7 @@ impl RenderScene {
             mis: false,
             ..*settings
         };
-        self.light_sample_contribution(s, &ls, &light_only)
+        self.light_sample_contribution(s, &ls, &light_only, 1.0)
     }
 
     /// Prefetches the environment light draws that camera samples will make at their first
@@ -1045,6 +1177,15 @@ impl PathSampler {
             rng,
             bounce: 0,
             visibility: 0.0,
+        }
+    }
+
+    /// Branch `k` of `n` at the current bounce ([`Rng::branch`]).
+    fn branch(&self, k: u32, n: u32) -> Self {
+        Self {
+            rng: self.rng.branch(k, n),
+            bounce: self.bounce,
+            visibility: self.visibility,
         }
     }
 

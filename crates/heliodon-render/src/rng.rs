@@ -222,6 +222,34 @@ impl Rng {
         rng
     }
 
+    /// The stream of branch `k` of `n` that a sample splits into (`k < n`): its named
+    /// dimensions take Sobol' index `i n + k` of the pixel's sequence, where `i` is the
+    /// sample's own, so that the branches of one sample stratify each other and, over the
+    /// pixel's samples `0..m`, the `m n` branches stratify as `m n` samples would (for
+    /// power-of-two counts, a (0, log₂ mn, 2)-net in each 2-D dimension; the index scramble
+    /// maps aligned blocks of indices to aligned blocks). The PCG part is a stream of its own,
+    /// derived from this one's and `k`. A stream without Sobol' dimensions branches into PCG
+    /// streams only.
+    pub fn branch(&self, k: u32, n: u32) -> Self {
+        let s = splitmix64(self.state ^ splitmix64(self.increment ^ (u64::from(k) + 1)));
+        let increment = (splitmix64(s ^ 0xDA94_2042_E4DD_58B5) << 1) | 1;
+        let mut rng = Self {
+            state: s,
+            increment,
+            sobol: self.sobol.map(|sobol| Sobol {
+                reversed_index: sobol
+                    .reversed_index
+                    .reverse_bits()
+                    .wrapping_mul(n)
+                    .wrapping_add(k)
+                    .reverse_bits(),
+                seed: sobol.seed,
+            }),
+        };
+        rng.next_u32();
+        rng
+    }
+
     /// Dimension `d` as two uniform 32-bit numbers (PCG past the Sobol' dimensions or on a
     /// stream without them).
     pub fn get_2d_bits(&mut self, d: Dimension) -> [u32; 2] {
@@ -348,6 +376,45 @@ mod tests {
         let mut a = Rng::for_pixel_sample(1, 2, 3);
         let mut b = Rng::for_sample(1, 2, 3);
         assert_eq!(a.get_1d(Dimension::at(SampleUse::Bsdf, 2)), b.next_f32());
+    }
+
+    /// The branches of a pixel's samples stratify as that many samples would: 4 samples of 4
+    /// branches each give, in each Sobol' dimension, the (0, 4, 2)-net of 16 samples (the
+    /// same points as samples 0..16, in another order), each sample's branches one point in
+    /// each quarter of [0, 1) in 1-D; their PCG streams differ from each other and from the
+    /// sample's.
+    #[test]
+    fn branches_stratify_as_samples() {
+        let d = Dimension::at(SampleUse::Bsdf, 1);
+        for pixel in 0..16u64 {
+            let mut branched: Vec<[u32; 2]> = (0..4u64)
+                .flat_map(|s| {
+                    let rng = Rng::for_pixel_sample(3, pixel, s);
+                    let quarters: Vec<u32> = (0..4)
+                        .map(|k| rng.branch(k, 4).get_1d(d))
+                        .map(|x| (x * 4.0) as u32)
+                        .collect();
+                    let mut sorted = quarters.clone();
+                    sorted.sort_unstable();
+                    assert_eq!(sorted, [0, 1, 2, 3], "{pixel} {s}: {quarters:?}");
+                    (0..4).map(move |k| rng.branch(k, 4).get_2d_bits(d))
+                })
+                .collect();
+            let mut samples: Vec<[u32; 2]> = (0..16u64)
+                .map(|s| Rng::for_pixel_sample(3, pixel, s).get_2d_bits(d))
+                .collect();
+            branched.sort_unstable();
+            samples.sort_unstable();
+            assert_eq!(branched, samples, "{pixel}");
+        }
+        let rng = Rng::for_pixel_sample(3, 4, 5);
+        let mut streams: Vec<u32> = (0..4)
+            .map(|k| rng.branch(k, 4).next_u32())
+            .chain([rng.clone().next_u32()])
+            .collect();
+        streams.sort_unstable();
+        streams.dedup();
+        assert_eq!(streams.len(), 5);
     }
 
     /// A named dimension's numbers do not depend on the draws before it (pbrt-v4's

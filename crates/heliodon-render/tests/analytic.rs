@@ -936,6 +936,76 @@ fn spread_sampling_lowers_the_error_for_the_same_samples() {
     assert!(counts.iter().any(|&n| n > 4), "{counts:?}");
 }
 
+/// Splitting the path at the first hit keeps the mean and lowers the noise: on the sunlit
+/// sphere (light bounces between the sphere and the ground), four branches a sample at 64
+/// spp give the image mean of one branch at 256 spp within 0.5 %, MIS on and off agree with
+/// four branches (the light samples weigh against all four BSDF samples), and at 16 spp the
+/// RMS difference of two seeds (the noise) falls below 70 % of one branch's. Were the
+/// branches to share their numbers the noise would not fall; were they weighted wrongly, the
+/// mean would move (by a quarter of the indirect light for a missing 1/n).
+#[test]
+fn splitting_at_the_first_hit_keeps_the_mean_and_lowers_the_noise() {
+    let scene = sunlit_sphere();
+    let s = RenderSettings {
+        width: 24,
+        height: 24,
+        max_depth: 4,
+        ..settings(64)
+    };
+    let split = RenderSettings { splits: 4, ..s };
+    let one = mean(&render(
+        &scene,
+        &RenderSettings {
+            spp: 256,
+            seed: 9,
+            ..s
+        },
+        &|_| {},
+    ));
+    let four = mean(&render(&scene, &split, &|_| {}));
+    for c in 0..3 {
+        assert!(
+            (four[c] / one[c] - 1.0).abs() < 0.005,
+            "{c}: {four:?} vs {one:?}"
+        );
+    }
+    assert_mis_on_and_off_agree(&scene, &split, 12, 0.01);
+    let noise = |settings: RenderSettings| {
+        let a = render(
+            &scene,
+            &RenderSettings {
+                seed: 21,
+                ..settings
+            },
+            &|_| {},
+        );
+        let b = render(
+            &scene,
+            &RenderSettings {
+                seed: 22,
+                ..settings
+            },
+            &|_| {},
+        );
+        let squares: f64 = a
+            .image
+            .data()
+            .iter()
+            .zip(b.image.data())
+            .map(|(&x, &y)| f64::from(x - y).powi(2))
+            .sum();
+        (squares / a.image.data().len() as f64).sqrt()
+    };
+    let (n1, n4) = (
+        noise(RenderSettings { spp: 16, ..s }),
+        noise(RenderSettings { spp: 16, ..split }),
+    );
+    assert!(
+        n4 < 0.7 * n1,
+        "noise {n4} with four branches, {n1} with one"
+    );
+}
+
 /// The denoiser leaves holdout pixels alone: they show the photograph behind them (here
 /// exactly, with no synthetic object to change it), whose texture is not noise and has
 /// nothing to do with the holdout material's albedo. Before, holdouts were filtered like

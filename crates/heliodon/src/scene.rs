@@ -21,7 +21,7 @@ use crate::display::ToneMap;
 use crate::error::{failed, input, Result};
 use crate::moment::{DaySpan, Moment};
 use crate::place::{parse_time, Place};
-use crate::spec::{ADAPTIVE_ERROR, MAX_DEPTH, SPP};
+use crate::spec::{ADAPTIVE_ERROR, MAX_DEPTH, SPLITS, SPP};
 
 /// One frame of a scene: its number, the time it shows and its label.
 #[derive(Clone, Debug, PartialEq)]
@@ -66,6 +66,8 @@ pub struct RenderOptions {
     pub adaptive_error: Option<f64>,
     /// Spread the samples by noise (also on with `[film] spread = true`).
     pub spread: bool,
+    /// Paths each camera sample continues from its first hit instead of `[film] splits`.
+    pub splits: Option<u32>,
 }
 
 /// What is done beyond plain sampling: adaptive sampling and denoising, from the scene's
@@ -94,6 +96,7 @@ impl Default for RenderOptions {
             denoise: false,
             adaptive_error: None,
             spread: false,
+            splits: None,
         }
     }
 }
@@ -226,6 +229,7 @@ impl Scene {
             )));
         }
         SPP.check_count(u64::from(desc.film.spp))?;
+        SPLITS.check_count(u64::from(desc.film.splits))?;
         MAX_DEPTH.check_count(u64::from(desc.film.max_depth))?;
         let stat = build_static(&desc, &base).map_err(input)?;
         // The lights of the first frame: checks the sky, sun and environment keys now.
@@ -383,6 +387,10 @@ impl Scene {
             terminator_fix: options.terminator_fix,
             rr_depth: RenderSettings::default().rr_depth,
             filter: film_filter(f).map_err(input)?,
+            splits: match options.splits {
+                Some(n) => SPLITS.check_count(u64::from(n))? as u32,
+                None => f.splits,
+            },
         };
         if options.preview {
             s.width = (s.width / 2).max(1);

@@ -567,6 +567,7 @@ impl<'a> Sequence<'a> {
             "denoised": self.refinement.denoise,
             "adaptive_error": self.refinement.adaptive.map(|a| a.relative_error),
             "spread": self.refinement.spread,
+            "splits": self.settings.splits,
             "exposure_ev100": exposure.map(Meter::ev100),
             "sun_direction": frame.sun_direction,
             "discarded_samples": frame.discarded_samples,

@@ -123,6 +123,16 @@ pub const SPP: Quantity = Quantity {
     max: 1_048_576.0,
 };
 
+/// Paths a camera sample continues from its first hit (splitting,
+/// [`heliodon_render::integrator::RenderSettings::splits`]).
+pub const SPLITS: Quantity = Quantity {
+    key: "film.splits",
+    flag: "--splits",
+    unit: "",
+    min: 1.0,
+    max: 64.0,
+};
+
 /// Longest path, in bounces.
 pub const MAX_DEPTH: Quantity = Quantity {
     key: "film.max_depth",

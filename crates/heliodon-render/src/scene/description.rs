@@ -211,6 +211,11 @@ pub struct FilmDescription {
     /// pixels' noise ([`crate::integrator::render_spread`]); not with `adaptive_error`.
     #[serde(default)]
     pub spread: bool,
+    /// Paths each camera sample continues from the surface it hits, sharing the camera ray
+    /// and its light samples ([`crate::integrator::RenderSettings::splits`]; 1 when absent);
+    /// range-checked by the application layer.
+    #[serde(default = "default_splits")]
+    pub splits: u32,
     /// Pixel reconstruction filter, one of [`crate::filter::Filter::NAMES`] (`box` when
     /// absent).
     #[serde(default)]
@@ -219,6 +224,10 @@ pub struct FilmDescription {
     /// [`crate::lights::local::LightSampler::NAMES`] (`nearby` when absent).
     #[serde(default)]
     pub light_sampler: Option<String>,
+}
+
+fn default_splits() -> u32 {
+    1
 }
 
 fn default_spp() -> u32 {

@@ -144,15 +144,16 @@ class Scene:
 
     def render(self, *, frame: Optional[int] = None, spp: Optional[int] = None, seed: Optional[int] = None,
                threads: Optional[int] = None, progress: Progress = "auto", spread: bool = False,
-               splits: Optional[int] = None) -> Frame:
+               splits: Optional[int] = None, light_samples: Optional[int] = None) -> Frame:
         """One frame (see :func:`heliodon.render`)."""
         return self.render_sequence([0 if frame is None else frame], spp=spp, seed=seed,
-                                    threads=threads, progress=progress, spread=spread, splits=splits)[0]
+                                    threads=threads, progress=progress, spread=spread, splits=splits,
+                                    light_samples=light_samples)[0]
 
     def render_sequence(self, frames: Optional[Iterable[int]] = None, *, spp: Optional[int] = None,
                         seed: Optional[int] = None, threads: Optional[int] = None,
                         progress: Progress = "auto", spread: bool = False,
-                        splits: Optional[int] = None) -> List[Frame]:
+                        splits: Optional[int] = None, light_samples: Optional[int] = None) -> List[Frame]:
         """Frames of the scene's ``[animation]`` (default: all of them), in memory.
 
         The same pixels as ``heliodon render``'s EXRs at the same seed and spp; the GIL is
@@ -163,7 +164,8 @@ class Scene:
         text = self.to_toml()
         if frames is None:
             frames = range(len(_heliodon.scene_frames(text, False, self.base)))
-        return _render(text, False, self.base, list(frames), spp, seed, threads, progress, spread, splits)
+        return _render(text, False, self.base, list(frames), spp, seed, threads, progress, spread, splits,
+                       light_samples)
 
     def __repr__(self) -> str:
         return f"Scene({sorted(self.data)}, base={self.base!r})"
@@ -171,11 +173,11 @@ class Scene:
 
 def _render(scene: str, is_path: bool, base: str, frames: List[int], spp: Optional[int], seed: Optional[int],
             threads: Optional[int], progress: Progress, spread: bool = False,
-            splits: Optional[int] = None) -> List[Frame]:
+            splits: Optional[int] = None, light_samples: Optional[int] = None) -> List[Frame]:
     callback, close = _progress_callback(progress, "render")
     try:
         out = _heliodon.render_frames(scene, is_path, base, frames, spp, seed, threads, callback, spread,
-                                      splits)
+                                      splits, light_samples)
     finally:
         close()
     return [Frame(radiance=r, alpha=a, shadow=s, metadata=m) for r, a, s, m in out]
@@ -191,6 +193,7 @@ def render(
     progress: Progress = "auto",
     spread: bool = False,
     splits: Optional[int] = None,
+    light_samples: Optional[int] = None,
 ) -> Frame:
     """Render one frame of a scene.
 
@@ -212,6 +215,9 @@ def render(
             (``heliodon render --splits``; also ``film.splits``, default 1), sharing the
             camera ray and its light samples; 2–8 lower the error for the time where light
             bounced off other surfaces is most of the noise.
+        light_samples: light samples at the surface a camera ray hits (``heliodon render
+            --light-samples``; also ``film.light_samples``, default 1), each light sampled
+            that many times there.
 
     Returns:
         A :class:`Frame`. The GIL is released while rendering; Ctrl-C raises
@@ -224,12 +230,13 @@ def render(
     frames = [0 if frame is None else frame]
     if isinstance(scene, (Scene, dict)):
         return Scene(scene).render_sequence(frames, spp=spp, seed=seed, threads=threads, progress=progress,
-                                            spread=spread, splits=splits)[0]
+                                            spread=spread, splits=splits, light_samples=light_samples)[0]
     if isinstance(scene, os.PathLike) or (isinstance(scene, str) and not _is_toml_text(scene)):
         path = os.fspath(scene)
         if not os.path.exists(path):
             raise FileNotFoundError(2, "no such scene file", path)
-        return _render(path, True, ".", frames, spp, seed, threads, progress, spread, splits)[0]
+        return _render(path, True, ".", frames, spp, seed, threads, progress, spread, splits, light_samples)[0]
     if isinstance(scene, str):
-        return _render(scene, False, os.getcwd(), frames, spp, seed, threads, progress, spread, splits)[0]
+        return _render(scene, False, os.getcwd(), frames, spp, seed, threads, progress, spread, splits,
+                       light_samples)[0]
     raise TypeError(f"scene must be a path, TOML text, a dict or a Scene, not {type(scene).__name__}")

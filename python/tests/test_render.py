@@ -209,3 +209,24 @@ def test_spread_spends_the_spp_as_a_mean_and_matches_the_cli(cli, tmp_path):
     scene.film["adaptive_error"] = 0.05
     with pytest.raises(ValueError, match="--spread"):
         scene.render(spp=16, spread=True, progress=None)
+
+
+def test_splits_continue_several_paths_and_match_the_cli(cli, tmp_path):
+    """``splits=4`` is ``heliodon render --splits 4``: the same pixels at the same seed, another
+    image than one path, ``metadata["splits"]`` says so, and 0 is a ValueError naming the flag."""
+    path = tmp_path / "scene.toml"
+    path.write_text(SCENE)
+    frame = heliodon.render(str(path), spp=4, seed=5, splits=4, progress=None)
+    assert frame.metadata["splits"] == 4
+    one = heliodon.render(str(path), spp=4, seed=5, progress=None)
+    assert one.metadata["splits"] == 1
+    assert not np.array_equal(frame.radiance, one.radiance)
+    subprocess.run([cli, "render", str(path), "--spp", "4", "--seed", "5", "--splits", "4", "--overwrite"],
+                   check=True, capture_output=True, cwd=tmp_path)
+    exr, _ = heliodon.image.read(tmp_path / "frame.exr")
+    assert np.array_equal(frame.radiance, exr)
+    with pytest.raises(ValueError, match="--splits"):
+        heliodon.render(str(path), spp=4, splits=0, progress=None)
+    lights = heliodon.render(str(path), spp=4, seed=5, splits=4, light_samples=2, progress=None)
+    assert lights.metadata["light_samples"] == 2
+    assert not np.array_equal(lights.radiance, frame.radiance)

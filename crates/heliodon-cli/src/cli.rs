@@ -241,6 +241,11 @@ pub struct RenderArgs {
     /// off other surfaces is most of the noise (open scenes under a sun).
     #[arg(long, value_name = "N")]
     pub splits: Option<u32>,
+    /// Light samples at the surface a camera ray hits, e.g. 2: each light (sun, sky or map,
+    /// one lamp) is sampled N times there (overrides [film].light_samples, default 1). Lowers
+    /// the error for the time where direct light through partial shadow is most of the noise.
+    #[arg(long, value_name = "N")]
+    pub light_samples: Option<u32>,
     /// How a shading point chooses among the lamps and emissive shapes: power or nearby
     /// (power over squared distance; overrides [film].light_sampler, default nearby).
     #[arg(long, value_name = "NAME")]

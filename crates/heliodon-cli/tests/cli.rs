@@ -1509,6 +1509,68 @@ fn spread_sampling_reports_its_mean_and_refuses_adaptive() {
     );
 }
 
+/// `--splits N` (or `[film] splits = N`) continues N paths a camera sample: reported in the
+/// JSON and the frame record, a different image from one path at the same seed, which a
+/// changed `--splits` re-renders (the frame record's fingerprint); outside [1, 64] it is a
+/// one-line error naming the flag or the key, exit 2, and nothing is written. The same for
+/// `--light-samples`.
+#[test]
+fn splits_are_reported_and_range_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("f.toml"), still_scene()).unwrap();
+    let one = render_json_in(dir.path(), &["f.toml"]);
+    assert_eq!(one["splits"], 1);
+    let plain = std::fs::read(dir.path().join("f.exr")).unwrap();
+    let four = render_json_in(dir.path(), &["f.toml", "--splits", "4"]);
+    assert_eq!(four["splits"], 4);
+    assert_eq!(
+        four["frames_rendered"].as_array().unwrap().len(),
+        1,
+        "{four}"
+    );
+    assert!(std::fs::read(dir.path().join("f.exr")).unwrap() != plain);
+    let record: Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("f.json")).unwrap()).unwrap();
+    assert_eq!(record["splits"], 4);
+    let again = render_json_in(dir.path(), &["f.toml", "--splits", "4"]);
+    assert_eq!(
+        again["frames_rendered"].as_array().unwrap().len(),
+        0,
+        "{again}"
+    );
+    for bad in ["0", "65"] {
+        let out = render_in(dir.path(), &["f.toml", "--splits", bad, "-o", "bad.exr"]);
+        assert_eq!(out.status.code(), Some(2), "--splits {bad}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.contains("--splits") && stderr.lines().count() == 1,
+            "{stderr}"
+        );
+        assert!(!dir.path().join("bad.exr").exists());
+    }
+    std::fs::write(
+        dir.path().join("g.toml"),
+        still_scene().replace("spp = 8", "spp = 8\n    splits = 100"),
+    )
+    .unwrap();
+    let out = render_in(dir.path(), &["g.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("film.splits"));
+    let lights = render_json_in(
+        dir.path(),
+        &["f.toml", "--splits", "4", "--light-samples", "2"],
+    );
+    assert_eq!(lights["light_samples"], 2);
+    assert_eq!(
+        lights["frames_rendered"].as_array().unwrap().len(),
+        1,
+        "{lights}"
+    );
+    let out = render_in(dir.path(), &["f.toml", "--light-samples", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--light-samples"));
+}
+
 #[test]
 fn adaptive_sampling_takes_fewer_samples_and_checks_its_range() {
     let dir = tempfile::tempdir().unwrap();

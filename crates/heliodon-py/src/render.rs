@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use heliodon::{Frame, RenderOptions, Scene};
+use heliodon::{Frame, RenderOptions, RenderSettings, Scene};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyArray3};
 use pyo3::exceptions::{PyOSError, PyTypeError};
@@ -166,19 +166,20 @@ type PyFrame<'py> = (
     Bound<'py, PyDict>,
 );
 
-fn frame_to_python(
-    py: Python<'_>,
+fn frame_to_python<'py>(
+    py: Python<'py>,
     frame: Frame,
-    (spp, seed, splits): (u32, u64, u32),
-) -> PyResult<PyFrame<'_>> {
+    settings: &RenderSettings,
+) -> PyResult<PyFrame<'py>> {
     let metadata = PyDict::new(py);
     metadata.set_item("frame", frame.info.index)?;
     metadata.set_item("time", frame.info.time.map(|t| t.to_rfc3339()))?;
     metadata.set_item("sun_direction", frame.sun_direction)?;
-    metadata.set_item("spp", spp)?;
+    metadata.set_item("spp", settings.spp)?;
     metadata.set_item("mean_spp", frame.mean_spp)?;
-    metadata.set_item("seed", seed)?;
-    metadata.set_item("splits", splits)?;
+    metadata.set_item("seed", settings.seed)?;
+    metadata.set_item("splits", settings.splits)?;
+    metadata.set_item("light_samples", settings.light_samples)?;
     metadata.set_item("discarded_samples", frame.discarded_samples)?;
     let (w, h) = (frame.alpha.width() as usize, frame.alpha.height() as usize);
     let alpha: Vec<f32> = frame.alpha.data().iter().step_by(3).copied().collect();
@@ -197,7 +198,7 @@ fn frame_to_python(
 /// finished and checks for signals: Ctrl-C (or an exception from `progress`) stops the
 /// render within about a row and raises.
 #[pyfunction]
-#[pyo3(signature = (scene, is_path, base, frames=None, spp=None, seed=None, threads=None, progress=None, spread=false, splits=None))]
+#[pyo3(signature = (scene, is_path, base, frames=None, spp=None, seed=None, threads=None, progress=None, spread=false, splits=None, light_samples=None))]
 #[allow(clippy::too_many_arguments)]
 fn render_frames<'py>(
     py: Python<'py>,
@@ -211,6 +212,7 @@ fn render_frames<'py>(
     progress: Option<Bound<'py, PyAny>>,
     spread: bool,
     splits: Option<u32>,
+    light_samples: Option<u32>,
 ) -> PyResult<Vec<PyFrame<'py>>> {
     if let Some(n) = threads {
         if n == 0 || n > 1024 {
@@ -233,6 +235,7 @@ fn render_frames<'py>(
         seed,
         spread,
         splits,
+        light_samples,
         ..RenderOptions::default()
     };
     let settings = scene.settings(&options).map_err(facade_error)?;
@@ -291,7 +294,7 @@ fn render_frames<'py>(
     }
     rendered
         .into_iter()
-        .map(|f| frame_to_python(py, f, (settings.spp, settings.seed, settings.splits)))
+        .map(|f| frame_to_python(py, f, &settings))
         .collect()
 }
 

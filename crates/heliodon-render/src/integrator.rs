@@ -132,6 +132,12 @@ pub struct RenderSettings {
     /// indirect light. Where the indirect light is most of the noise but little of the
     /// cost (open scenes under a sun), a few branches lower the error for the time.
     pub splits: u32,
+    /// Light samples at the surface a camera ray hits (≥ 1): each light (sun, environment,
+    /// one lamp by the light sampler) is sampled this many times there, on Sobol' indices of
+    /// their own ([`crate::rng::Rng::branch`]), each counting 1/n, with the MIS weights
+    /// counting them all (Veach 1997, eq. 9.13). Only with the importance-sampled
+    /// environment estimator (the lecture's has its own direction count).
+    pub light_samples: u32,
 }
 
 impl Default for RenderSettings {
@@ -149,7 +155,32 @@ impl Default for RenderSettings {
             rr_depth: 4,
             filter: Filter::default(),
             splits: 1,
+            light_samples: 1,
         }
+    }
+}
+
+/// How many light and BSDF samples a vertex takes ([`RenderSettings::light_samples`],
+/// [`RenderSettings::splits`] at the camera ray's hit, one each elsewhere): each strategy's
+/// density enters the MIS weights times its count (Veach 1997, eq. 9.13), so that the weights
+/// of the vertex's samples still sum to 1 wherever both strategies reach.
+#[derive(Clone, Copy)]
+struct SampleCounts {
+    light: f32,
+    bsdf: f32,
+}
+
+impl SampleCounts {
+    const ONE: Self = Self {
+        light: 1.0,
+        bsdf: 1.0,
+    };
+
+    /// The power-heuristic weight of a light sample of density `light_pdf` against the BSDF
+    /// samples of density `bsdf_pdf` (both sr⁻¹).
+    #[inline]
+    fn light_weight(self, light_pdf: f32, bsdf_pdf: f32) -> f32 {
+        power_heuristic(self.light * light_pdf, self.bsdf * bsdf_pdf)
     }
 }
 
@@ -169,6 +200,9 @@ struct Previous {
     /// ([`RenderSettings::splits`]): `n p`, the BSDF strategy's share in the MIS weights
     /// (Veach 1997, eq. 9.13, for unequal sample counts).
     pdf: f32,
+    /// Light samples the vertex took of each light ([`RenderSettings::light_samples`]): a
+    /// light's density enters the MIS weights of the BSDF sample times this.
+    light_samples: f32,
     delta: bool,
     /// Whether the vertex drew its environment sample from the upper-hemisphere table
     /// ([`EnvironmentLight::start_sample`]), so that escaped rays weigh against that one.
@@ -290,7 +324,7 @@ impl RenderScene {
                 let keep = 1.0 - prev.env_control;
                 if keep != 0.0 {
                     let (le, pdf) = env.eval_pdf(dir, prev.upper_env);
-                    l += le * (power_heuristic(prev.pdf, pdf) * keep);
+                    l += le * (power_heuristic(prev.pdf, prev.light_samples * pdf) * keep);
                 }
             }
             // Otherwise the light samples alone count the environment (weight 0 here).
@@ -303,7 +337,7 @@ impl RenderScene {
                 } else if !settings.mis {
                     0.0
                 } else {
-                    power_heuristic(prev.pdf, sun.pdf(dir))
+                    power_heuristic(prev.pdf, prev.light_samples * sun.pdf(dir))
                 };
                 l += le * w;
             }
@@ -488,27 +522,27 @@ impl RenderScene {
     }
 
     /// The light samples' contributions (shadow rays, BSDF, MIS): sun, then environment.
-    /// `bsdf_samples` is the number of BSDF samples the vertex takes, for the MIS weights.
+    /// `counts` are the vertex's samples, for the MIS weights.
     fn finish_direct(
         &self,
         s: &Shading,
         drawn: &DrawnLights,
         settings: &RenderSettings,
-        bsdf_samples: f32,
+        counts: SampleCounts,
     ) -> Vec3A {
         let mut l = Vec3A::ZERO;
         if let Some(ls) = &drawn.sun {
-            l += self.light_sample_contribution(s, ls, settings, bsdf_samples);
+            l += self.light_sample_contribution(s, ls, settings, counts);
         }
         if let Some(ls) = &drawn.environment {
             l += if drawn.env_alpha > 0.0 {
-                self.controlled_light_sample(s, ls, drawn.env_alpha, bsdf_samples)
+                self.controlled_light_sample(s, ls, drawn.env_alpha, counts)
             } else {
-                self.light_sample_contribution(s, ls, settings, bsdf_samples)
+                self.light_sample_contribution(s, ls, settings, counts)
             };
         }
         if let Some(ls) = &drawn.local {
-            l += self.light_sample_contribution(s, ls, settings, bsdf_samples);
+            l += self.light_sample_contribution(s, ls, settings, counts);
         }
         if let Some(lecture) = drawn.lecture {
             l += lecture;
@@ -524,7 +558,7 @@ impl RenderScene {
         s: &Shading,
         ls: &LightSample,
         alpha: f32,
-        bsdf_samples: f32,
+        counts: SampleCounts,
     ) -> Vec3A {
         let (wi, radiance, pdf) = (ls.wi, ls.radiance, ls.pdf);
         let Material::Diffuse(diffuse) = s.material else {
@@ -546,21 +580,18 @@ impl RenderScene {
         if term == Vec3A::ZERO {
             return Vec3A::ZERO;
         }
-        let w = power_heuristic(
-            ls.mis_pdf,
-            bsdf_samples * s.material.pdf(s.wo_local, wi_local),
-        );
+        let w = counts.light_weight(ls.mis_pdf, s.material.pdf(s.wo_local, wi_local));
         term * radiance * (w / pdf)
     }
 
-    /// `f cos L / pdf` for one light sample, MIS-weighted (with its `mis_pdf`, against
-    /// `bsdf_samples` BSDF samples at the vertex), zero when occluded.
+    /// `f cos L / pdf` for one light sample, MIS-weighted (with its `mis_pdf`, the vertex
+    /// taking `counts` samples), zero when occluded.
     fn light_sample_contribution(
         &self,
         s: &Shading,
         ls: &LightSample,
         settings: &RenderSettings,
-        bsdf_samples: f32,
+        counts: SampleCounts,
     ) -> Vec3A {
         let (wi, radiance, pdf) = (ls.wi, ls.radiance, ls.pdf);
         // Below the geometric surface a light is only reachable with the terminator fix: from
@@ -583,10 +614,7 @@ impl RenderScene {
             return Vec3A::ZERO;
         }
         let w = if settings.mis {
-            power_heuristic(
-                ls.mis_pdf,
-                bsdf_samples * s.material.pdf(s.wo_local, wi_local),
-            )
+            counts.light_weight(ls.mis_pdf, s.material.pdf(s.wo_local, wi_local))
         } else {
             1.0
         };
@@ -656,7 +684,9 @@ impl RenderScene {
                 // have brought unoccluded (`escaped` keeps the rest when it escapes).
                 if let Some(env) = &self.environment {
                     let (le, pdf) = env.eval_pdf(ray.dir, prev.upper_env);
-                    l -= beta * le * (power_heuristic(prev.pdf, pdf) * prev.env_control);
+                    l -= beta
+                        * le
+                        * (power_heuristic(prev.pdf, prev.light_samples * pdf) * prev.env_control);
                 }
             }
             if let Some((i, light)) = self.lights.emitter(hit.shape) {
@@ -670,7 +700,7 @@ impl RenderScene {
                         let pdf =
                             self.lights
                                 .pdf_li_area(i, prev.point, hit.point, hit.geometric_normal);
-                        power_heuristic(prev.pdf, pdf)
+                        power_heuristic(prev.pdf, prev.light_samples * pdf)
                     };
                     l += beta * le * w;
                 }
@@ -689,24 +719,44 @@ impl RenderScene {
                 0.0
             };
             sampler.bounce = depth;
-            let drawn = (!s.material.is_delta())
+            let first_hit = camera && depth == 0;
+            let counts = SampleCounts {
+                light: if first_hit && self.samples_lights_at_first_hit(settings) {
+                    settings.light_samples as f32
+                } else {
+                    1.0
+                },
+                bsdf: if first_hit {
+                    settings.splits.max(1) as f32
+                } else {
+                    1.0
+                },
+            };
+            let delta = s.material.is_delta();
+            let drawn = (!delta && counts.light == 1.0)
                 .then(|| self.draw_direct(&s, sampler, settings, upper, env_alpha));
             if env_alpha > 0.0 {
                 l += beta * env_alpha * self.upward_light(&s);
             }
-            let splits = if camera && depth == 0 {
-                settings.splits.max(1)
-            } else {
-                1
-            };
-            if splits > 1 {
+            if !delta && counts.light > 1.0 {
+                // Several light samples, each on a stream of its own, each counting 1/n.
+                let n = counts.light as u32;
+                let share = beta / counts.light;
+                for j in 0..n {
+                    let mut branch = sampler.branch(j, n);
+                    let drawn = self.draw_direct(&s, &mut branch, settings, upper, env_alpha);
+                    l += share * self.finish_direct(&s, &drawn, settings, counts);
+                }
+            }
+            if counts.bsdf > 1.0 {
                 // Splitting: each branch takes its own BSDF sample and path from here, on a
                 // stream of its own, and counts 1/n (the vertex's light samples, drawn once,
                 // weigh against all n BSDF samples).
                 if let Some(drawn) = &drawn {
-                    l += beta * self.finish_direct(&s, drawn, settings, splits as f32);
+                    l += beta * self.finish_direct(&s, drawn, settings, counts);
                 }
-                let share = beta / splits as f32;
+                let splits = counts.bsdf as u32;
+                let share = beta / counts.bsdf;
                 for k in 0..splits {
                     let mut branch = sampler.branch(k, splits);
                     let sampled = self.sample_bsdf(&s, &mut branch);
@@ -716,7 +766,7 @@ impl RenderScene {
                         &bs,
                         upper,
                         env_alpha,
-                        splits,
+                        counts,
                         &mut branch,
                         (beta, depth),
                         settings,
@@ -737,7 +787,7 @@ impl RenderScene {
             }
             let sampled = self.sample_bsdf(&s, sampler);
             if let Some(drawn) = &drawn {
-                l += beta * self.finish_direct(&s, drawn, settings, 1.0);
+                l += beta * self.finish_direct(&s, drawn, settings, counts);
             }
             let Some(bs) = sampled else {
                 break;
@@ -747,7 +797,7 @@ impl RenderScene {
                 &bs,
                 upper,
                 env_alpha,
-                1,
+                counts,
                 sampler,
                 (beta, depth),
                 settings,
@@ -764,6 +814,17 @@ impl RenderScene {
         l
     }
 
+    /// Whether [`RenderSettings::light_samples`] applies: the importance-sampled environment
+    /// estimator (the lecture's draws its own directions from the PCG stream, which the
+    /// light samples' branches do not keep apart).
+    fn samples_lights_at_first_hit(&self, settings: &RenderSettings) -> bool {
+        settings.light_samples > 1
+            && matches!(
+                settings.environment_estimator,
+                EnvironmentEstimator::ImportanceSampled
+            )
+    }
+
     /// The BSDF sample at vertex `s` from the sampler's current bounce.
     #[inline]
     fn sample_bsdf(&self, s: &Shading, sampler: &mut PathSampler) -> Option<BsdfSample> {
@@ -776,8 +837,8 @@ impl RenderScene {
         s.material.sample(s.wo_local, u, u_lobe)
     }
 
-    /// What the BSDF sample `bs` of vertex `s` (at bounce `depth`, one of `bsdf_samples`
-    /// there) leads to: the control variate's share of its direction when the path ends
+    /// What the BSDF sample `bs` of vertex `s` (at bounce `depth`, which takes `counts`
+    /// samples) leads to: the control variate's share of its direction when the path ends
     /// below the facet, and otherwise the throughput factor, MIS state and ray of the next
     /// segment, unless Russian roulette (from `sampler`'s current bounce, on the path's
     /// throughput `beta` up to `s` times the sample's weight) ends the path.
@@ -789,7 +850,7 @@ impl RenderScene {
         bs: &BsdfSample,
         upper: bool,
         env_alpha: f32,
-        bsdf_samples: u32,
+        counts: SampleCounts,
         sampler: &mut PathSampler,
         (beta, depth): (Vec3A, u32),
         settings: &RenderSettings,
@@ -800,7 +861,7 @@ impl RenderScene {
         };
         let wi = s.frame.to_world(bs.wi);
         let reflecting = wi.dot(s.ng) > 0.0;
-        let mis_pdf = bsdf_samples as f32 * bs.pdf;
+        let mis_pdf = counts.bsdf * bs.pdf;
         // The control variate's `g / (f cos)` along the BSDF sample: `α d_y⁺ / cos θ_n`.
         let env_control = if env_alpha > 0.0 && bs.wi.z > 0.0 {
             env_alpha * wi.y.max(0.0) / bs.wi.z
@@ -813,8 +874,9 @@ impl RenderScene {
                 // variate's share off (the ray cannot continue to do it).
                 if let Some(env) = &self.environment {
                     let (le, pdf) = env.eval_pdf(wi, upper);
-                    step.control =
-                        -(bs.weight * le * (power_heuristic(mis_pdf, pdf) * env_control));
+                    step.control = -(bs.weight
+                        * le
+                        * (power_heuristic(mis_pdf, counts.light * pdf) * env_control));
                 }
             }
             return step;
@@ -822,6 +884,7 @@ impl RenderScene {
         let mut weight = bs.weight;
         let prev = Previous {
             pdf: mis_pdf,
+            light_samples: counts.light,
             delta: bs.delta,
             upper_env: upper,
             env_control,
@@ -869,6 +932,7 @@ impl RenderScene {
             delta: false,
             upper_env: false,
             env_control: 0.0,
+            light_samples: 1.0,
             point: Vec3A::ZERO,
         };
         self.escaped(dir, prev, settings, false)
@@ -923,7 +987,7 @@ impl RenderScene {
         // `L_with` only (sampled as at any vertex, so that BSDF rays that hit an emitter
         // weigh against it in `radiance`).
         if let Some(ls) = self.sample_local_light(s.shadow_origin, sampler) {
-            delta += self.light_sample_contribution(s, &ls, settings, 1.0);
+            delta += self.light_sample_contribution(s, &ls, settings, SampleCounts::ONE);
         }
         // A BSDF ray sees the lights in `without`; where it hits a synthetic object, `with`
         // sees the object instead.
@@ -950,6 +1014,7 @@ impl RenderScene {
                             delta: bs.delta,
                             upper_env: false,
                             env_control: 0.0,
+                            light_samples: 1.0,
                             point: s.shadow_origin,
                         };
                         let start = PathStart {
@@ -1021,7 +1086,7 @@ impl RenderScene {
             mis: false,
             ..*settings
         };
-        self.light_sample_contribution(s, &ls, &light_only, 1.0)
+        self.light_sample_contribution(s, &ls, &light_only, SampleCounts::ONE)
     }
 
     /// Prefetches the environment light draws that camera samples will make at their first
@@ -1049,6 +1114,10 @@ impl RenderScene {
         }) else {
             return;
         };
+        if self.samples_lights_at_first_hit(settings) {
+            // The draws come from the light samples' own streams.
+            return;
+        }
         let upper_table = settings.mis && env.has_upper_table();
         let mut draws = [None; crate::PACKET_SIZE];
         for (((draw, ray), sampler), hit) in draws.iter_mut().zip(rays).zip(samplers).zip(hits) {
@@ -1113,6 +1182,7 @@ impl RenderScene {
             delta: true,
             upper_env: false,
             env_control: 0.0,
+            light_samples: 1.0,
             point: ray.origin,
         };
         match hit {

@@ -938,11 +938,14 @@ fn spread_sampling_lowers_the_error_for_the_same_samples() {
 
 /// Splitting the path at the first hit keeps the mean and lowers the noise: on the sunlit
 /// sphere (light bounces between the sphere and the ground), four branches a sample at 64
-/// spp give the image mean of one branch at 256 spp within 0.5 %, MIS on and off agree with
-/// four branches (the light samples weigh against all four BSDF samples), and at 16 spp the
-/// RMS difference of two seeds (the noise) falls below 70 % of one branch's. Were the
-/// branches to share their numbers the noise would not fall; were they weighted wrongly, the
-/// mean would move (by a quarter of the indirect light for a missing 1/n).
+/// spp give the image mean of one branch at 256 spp within 0.5 %, and so do four branches
+/// with three light samples; MIS on and off agree with them (the light samples weigh
+/// against all four BSDF samples, the BSDF samples against all three light samples), and at
+/// 16 spp the RMS difference of two seeds (the noise) falls below 70 % of one branch's, and
+/// under a broad sun in direct light three light samples take it below 90 % of one's
+/// (measured 0.80). Were the branches to share
+/// their numbers the noise would not fall; were they weighted wrongly, the mean would move
+/// (by a quarter of the indirect light for a missing 1/n).
 #[test]
 fn splitting_at_the_first_hit_keeps_the_mean_and_lowers_the_noise() {
     let scene = sunlit_sphere();
@@ -953,6 +956,10 @@ fn splitting_at_the_first_hit_keeps_the_mean_and_lowers_the_noise() {
         ..settings(64)
     };
     let split = RenderSettings { splits: 4, ..s };
+    let lights = RenderSettings {
+        light_samples: 3,
+        ..split
+    };
     let one = mean(&render(
         &scene,
         &RenderSettings {
@@ -969,7 +976,15 @@ fn splitting_at_the_first_hit_keeps_the_mean_and_lowers_the_noise() {
             "{c}: {four:?} vs {one:?}"
         );
     }
+    let three = mean(&render(&scene, &lights, &|_| {}));
+    for c in 0..3 {
+        assert!(
+            (three[c] / one[c] - 1.0).abs() < 0.005,
+            "{c}: {three:?} vs {one:?}"
+        );
+    }
     assert_mis_on_and_off_agree(&scene, &split, 12, 0.01);
+    assert_mis_on_and_off_agree(&scene, &lights, 13, 0.01);
     let noise = |settings: RenderSettings| {
         let a = render(
             &scene,
@@ -1003,6 +1018,62 @@ fn splitting_at_the_first_hit_keeps_the_mean_and_lowers_the_noise() {
     assert!(
         n4 < 0.7 * n1,
         "noise {n4} with four branches, {n1} with one"
+    );
+    // Under a broad sun alone (10° across: a wide penumbra, the light samples' noise), in
+    // direct light, three light samples lower the noise. Under the sky too they need not:
+    // the power heuristic then gives the light samples, worse than the cosine-distributed
+    // BSDF samples under a uniform sky, a larger share.
+    let sun_only = RenderScene {
+        environment: None,
+        sun: Some(SunDisk::from_irradiance(
+            Vec3A::new(0.5, 0.8, 0.3).normalize(),
+            5f32.to_radians(),
+            Vec3A::splat(5.0),
+        )),
+        ..sunlit_sphere()
+    };
+    let sun_noise = |settings: RenderSettings| {
+        let a = render(
+            &sun_only,
+            &RenderSettings {
+                seed: 31,
+                ..settings
+            },
+            &|_| {},
+        );
+        let b = render(
+            &sun_only,
+            &RenderSettings {
+                seed: 32,
+                ..settings
+            },
+            &|_| {},
+        );
+        let squares: f64 = a
+            .image
+            .data()
+            .iter()
+            .zip(b.image.data())
+            .map(|(&x, &y)| f64::from(x - y).powi(2))
+            .sum();
+        (squares / a.image.data().len() as f64).sqrt()
+    };
+    let (m1, m3) = (
+        sun_noise(RenderSettings {
+            spp: 16,
+            max_depth: 1,
+            ..s
+        }),
+        sun_noise(RenderSettings {
+            spp: 16,
+            max_depth: 1,
+            light_samples: 3,
+            ..s
+        }),
+    );
+    assert!(
+        m3 < 0.9 * m1,
+        "noise {m3} with three light samples, {m1} with one"
     );
 }
 

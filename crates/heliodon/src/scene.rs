@@ -21,7 +21,7 @@ use crate::display::ToneMap;
 use crate::error::{failed, input, Result};
 use crate::moment::{DaySpan, Moment};
 use crate::place::{parse_time, Place};
-use crate::spec::{ADAPTIVE_ERROR, MAX_DEPTH, SPLITS, SPP};
+use crate::spec::{ADAPTIVE_ERROR, LIGHT_SAMPLES, MAX_DEPTH, SPLITS, SPP};
 
 /// One frame of a scene: its number, the time it shows and its label.
 #[derive(Clone, Debug, PartialEq)]
@@ -68,6 +68,8 @@ pub struct RenderOptions {
     pub spread: bool,
     /// Paths each camera sample continues from its first hit instead of `[film] splits`.
     pub splits: Option<u32>,
+    /// Light samples at a camera ray's hit instead of `[film] light_samples`.
+    pub light_samples: Option<u32>,
 }
 
 /// What is done beyond plain sampling: adaptive sampling and denoising, from the scene's
@@ -97,6 +99,7 @@ impl Default for RenderOptions {
             adaptive_error: None,
             spread: false,
             splits: None,
+            light_samples: None,
         }
     }
 }
@@ -230,6 +233,7 @@ impl Scene {
         }
         SPP.check_count(u64::from(desc.film.spp))?;
         SPLITS.check_count(u64::from(desc.film.splits))?;
+        LIGHT_SAMPLES.check_count(u64::from(desc.film.light_samples))?;
         MAX_DEPTH.check_count(u64::from(desc.film.max_depth))?;
         let stat = build_static(&desc, &base).map_err(input)?;
         // The lights of the first frame: checks the sky, sun and environment keys now.
@@ -390,6 +394,10 @@ impl Scene {
             splits: match options.splits {
                 Some(n) => SPLITS.check_count(u64::from(n))? as u32,
                 None => f.splits,
+            },
+            light_samples: match options.light_samples {
+                Some(n) => LIGHT_SAMPLES.check_count(u64::from(n))? as u32,
+                None => f.light_samples,
             },
         };
         if options.preview {

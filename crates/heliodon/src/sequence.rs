@@ -568,6 +568,7 @@ impl<'a> Sequence<'a> {
             "adaptive_error": self.refinement.adaptive.map(|a| a.relative_error),
             "spread": self.refinement.spread,
             "splits": self.settings.splits,
+            "light_samples": self.settings.light_samples,
             "exposure_ev100": exposure.map(Meter::ev100),
             "sun_direction": frame.sun_direction,
             "discarded_samples": frame.discarded_samples,

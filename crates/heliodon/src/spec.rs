@@ -133,6 +133,16 @@ pub const SPLITS: Quantity = Quantity {
     max: 64.0,
 };
 
+/// Light samples at a camera ray's hit
+/// ([`heliodon_render::integrator::RenderSettings::light_samples`]).
+pub const LIGHT_SAMPLES: Quantity = Quantity {
+    key: "film.light_samples",
+    flag: "--light-samples",
+    unit: "",
+    min: 1.0,
+    max: 64.0,
+};
+
 /// Longest path, in bounces.
 pub const MAX_DEPTH: Quantity = Quantity {
     key: "film.max_depth",

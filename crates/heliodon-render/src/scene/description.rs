@@ -216,6 +216,11 @@ pub struct FilmDescription {
     /// range-checked by the application layer.
     #[serde(default = "default_splits")]
     pub splits: u32,
+    /// Light samples at the surface a camera ray hits
+    /// ([`crate::integrator::RenderSettings::light_samples`]; 1 when absent); range-checked by
+    /// the application layer.
+    #[serde(default = "default_splits")]
+    pub light_samples: u32,
     /// Pixel reconstruction filter, one of [`crate::filter::Filter::NAMES`] (`box` when
     /// absent).
     #[serde(default)]

@@ -3,7 +3,7 @@
 # README.md), against Mitsuba's independent, multijitter, orthogonal and ldsampler samplers.
 #
 #   bench/mitsuba/compare.sh [--quick] [--no-rays] [--heliodon-spp N] [--heliodon-adaptive REL]
-#                            [--heliodon-spread] [--heliodon-splits N]
+#                            [--heliodon-spread] [--heliodon-splits N] [--heliodon-light-samples M]
 #                            [--scene hdri|sunsky|all]
 #
 # --quick: 256×256, 16 spp, reference 256 spp, one timed run each (a minute or so);
@@ -15,6 +15,8 @@
 #   pixel takes, spread by the pixels' noise), another row of its own.
 # --heliodon-splits N: also time heliodon with N paths a camera sample from its first hit
 #   (--splits N), a row of its own, and with --heliodon-spread one with both.
+# --heliodon-light-samples M: the --heliodon-splits rows with M light samples at the first hit
+#   (--light-samples M).
 # --heliodon-spp N: heliodon renders N samples per pixel (Mitsuba keeps the film's), for a
 #   comparison at equal error rather than equal samples.
 # --scene: which scene (default all: scene.toml as "hdri", then scene-sunsky.toml).
@@ -32,6 +34,7 @@ hspp=""
 adaptive=""
 spread=0
 splits=""
+light_samples=""
 scenes="hdri sunsky"
 repeats=""
 while [ $# -gt 0 ]; do
@@ -42,9 +45,10 @@ while [ $# -gt 0 ]; do
         --heliodon-adaptive) shift; adaptive="${1:?--heliodon-adaptive needs a relative error}" ;;
         --heliodon-spread) spread=1 ;;
         --heliodon-splits) shift; splits="${1:?--heliodon-splits needs a number}" ;;
+        --heliodon-light-samples) shift; light_samples="${1:?--heliodon-light-samples needs a number}" ;;
         --scene) shift; case "${1:-}" in hdri|sunsky) scenes="$1" ;; all) ;; *) echo "--scene: hdri, sunsky or all" >&2; exit 2 ;; esac ;;
         --repeats) shift; repeats="${1:?--repeats needs a number}" ;;
-        *) echo "usage: $0 [--quick] [--no-rays] [--heliodon-spp N] [--heliodon-adaptive REL] [--heliodon-spread] [--heliodon-splits N] [--scene hdri|sunsky|all] [--repeats N]" >&2; exit 2 ;;
+        *) echo "usage: $0 [--quick] [--no-rays] [--heliodon-spp N] [--heliodon-adaptive REL] [--heliodon-spread] [--heliodon-splits N] [--heliodon-light-samples M] [--scene hdri|sunsky|all] [--repeats N]" >&2; exit 2 ;;
     esac
     shift
 done
@@ -111,9 +115,13 @@ for scene in $scenes; do
     variants=()
     [ -n "$adaptive" ] && variants+=("adaptive|adaptive $adaptive, cap $((4 * hspp))|--adaptive $adaptive --spp $((4 * hspp))")
     [ "$spread" = 1 ] && variants+=("spread|spread, mean $hspp|--spread --spp $hspp")
-    [ -n "$splits" ] && variants+=("splits|splits $splits|--splits $splits --spp $hspp")
+    split_label="splits $splits" split_args="--splits $splits"
+    if [ -n "$light_samples" ]; then
+        split_label+=", light samples $light_samples" split_args+=" --light-samples $light_samples"
+    fi
+    [ -n "$splits" ] && variants+=("splits|$split_label|$split_args --spp $hspp")
     [ -n "$splits" ] && [ "$spread" = 1 ] &&
-        variants+=("spread_splits|spread, mean $hspp, splits $splits|--spread --splits $splits --spp $hspp")
+        variants+=("spread_splits|spread, mean $hspp, $split_label|--spread $split_args --spp $hspp")
     for v in "${variants[@]}"; do
         IFS='|' read -r slug label vargs <<< "$v"
         echo "== $scene: heliodon render $vargs"

@@ -16,6 +16,7 @@ use crate::filter::FilterSampler;
 use crate::geometry::{Hit, Ray};
 use crate::integrator::{PathSampler, RenderScene, RenderSettings};
 use crate::rng::{Dimension, Rng};
+use crate::visibility_cache::VisibilityCache;
 use crate::PACKET_SIZE;
 
 /// Adaptive sampling: every pixel takes `batch` samples at a time, up to the settings'
@@ -122,6 +123,7 @@ fn spread_factor(
         seed: settings.seed ^ PILOT_SEED,
         ..*settings
     };
+    let cache = scene.visibility_cache(&pilot);
     let rows: Vec<Vec<f64>> = (0..h.div_ceil(PILOT_STRIDE))
         .into_par_iter()
         .map(|row| {
@@ -134,8 +136,15 @@ fn spread_factor(
                     let visibility = probe_pixel(scene, settings, [x, y], pixel);
                     let mut sums = PixelSums::default();
                     for k in 0..minimum {
-                        let (ray, mut sampler, weight) =
-                            pixel_ray(scene, &pilot, filter, [x, y], (pixel, visibility), k);
+                        let (ray, mut sampler, weight) = pixel_ray(
+                            scene,
+                            &pilot,
+                            filter,
+                            [x, y],
+                            (pixel, visibility),
+                            k,
+                            cache.as_ref(),
+                        );
                         let hit = scene.geometry.intersect(&ray);
                         let (seen, first) = scene.camera_sample(ray, hit, &mut sampler, &pilot);
                         sums.add(seen, first, weight);
@@ -250,6 +259,7 @@ fn render_pixels(
     let cancelled = AtomicBool::new(false);
     let unwind_payload = Mutex::new(None);
     let isa = scene.geometry.isa();
+    let cache = scene.visibility_cache(settings);
     let rows: Vec<_> = (0..h)
         .into_par_iter()
         .map(|y| {
@@ -275,8 +285,17 @@ fn render_pixels(
                             discarded += 1;
                         }
                     };
-                    let start =
-                        |k| pixel_ray(scene, settings, &filter, [x, y], (pixel, visibility), k);
+                    let start = |k| {
+                        pixel_ray(
+                            scene,
+                            settings,
+                            &filter,
+                            [x, y],
+                            (pixel, visibility),
+                            k,
+                            cache.as_ref(),
+                        )
+                    };
                     let mut sample = n;
                     // A pixel's camera rays share their origin and nearly their direction:
                     // eight at a time, they trace as one packet (the same hits).
@@ -366,14 +385,15 @@ fn probe_pixel(
 /// ([`Rng::for_pixel_sample`]), so sample `k` is the same in a batch render and in the
 /// `k`-th progressive pass.
 #[inline]
-fn pixel_ray(
+fn pixel_ray<'a>(
     scene: &RenderScene,
     settings: &RenderSettings,
     filter: &FilterSampler,
     [x, y]: [u32; 2],
     (pixel, visibility): (u64, f32),
     sample: u32,
-) -> (Ray, PathSampler, f32) {
+    cache: Option<&'a VisibilityCache>,
+) -> (Ray, PathSampler<'a>, f32) {
     let (w, h) = (settings.width.max(1), settings.height.max(1));
     let mut rng = Rng::for_pixel_sample(settings.seed, pixel, u64::from(sample));
     let ([dx, dy], weight) = filter.sample(rng.get_2d(Dimension::FILTER));
@@ -381,7 +401,7 @@ fn pixel_ray(
         (x as f32 + 0.5 + dx) / w as f32,
         (y as f32 + 0.5 + dy) / h as f32,
     );
-    let mut sampler = PathSampler::new(rng);
+    let mut sampler = PathSampler::new(rng, cache);
     sampler.visibility = visibility;
     (Ray::infinite(scene.camera.origin(), dir), sampler, weight)
 }
@@ -391,13 +411,15 @@ fn pixel_ray(
 /// same order, as [`render`] does for its samples `0..k + 1`. So after `n` passes
 /// [`ProgressiveFilm::image`] equals [`render`]'s composite with `spp = n` and the same
 /// settings bit for bit (same operations on the same `f32`s). Keeps only the radiance
-/// sums and each pixel's visibility probe (100 bytes a pixel): no guide layers, no adaptive
-/// sampling.
+/// sums and each pixel's visibility probe (100 bytes a pixel) and the visibility cache of
+/// its passes (3 MiB): no guide layers, no adaptive sampling.
 pub struct ProgressiveFilm {
     settings: RenderSettings,
     sums: Vec<RadianceSums>,
     /// Each pixel's visibility probe, taken in the first pass.
     visibility: Vec<f32>,
+    /// The visibility cache of the passes since the first ([`RenderScene::visibility_cache`]).
+    cache: Option<VisibilityCache>,
     samples: u32,
     discarded_samples: u64,
 }
@@ -414,6 +436,7 @@ impl ProgressiveFilm {
             settings,
             sums: vec![RadianceSums::default(); pixels],
             visibility: vec![0.0; pixels],
+            cache: None,
             samples: 0,
             discarded_samples: 0,
         }
@@ -450,6 +473,10 @@ impl ProgressiveFilm {
         let width = settings.width as usize;
         let filter = FilterSampler::new(settings.filter);
         let sample = self.samples;
+        if sample == 0 {
+            self.cache = scene.visibility_cache(&settings);
+        }
+        let cache = self.cache.as_ref();
         let stopped = AtomicBool::new(false);
         let discarded = AtomicU64::new(0);
         self.sums
@@ -475,6 +502,7 @@ impl ProgressiveFilm {
                         [x, y],
                         (pixel, *visibility),
                         sample,
+                        cache,
                     );
                     let hit = scene.geometry.intersect(&ray);
                     let (seen, _) = scene.camera_sample(ray, hit, &mut sampler, &settings);

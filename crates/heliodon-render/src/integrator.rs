@@ -1,8 +1,10 @@
 //! The path tracer: unidirectional path tracing with next-event estimation towards the sun
 //! disk and the environment, multiple importance sampling (Veach & Guibas 1995, power
 //! heuristic) between light and BSDF sampling, a control variate for the environment's light
-//! at level diffuse surfaces the camera sees (`RenderScene::control_variate`), Russian
-//! roulette, and holdout (shadow-catcher) surfaces that insert synthetic objects into a
+//! at level diffuse surfaces (`RenderScene::control_variate`; its coefficient from the
+//! pixel's probe where the camera sees them, from a spatial cache further along a path,
+//! `crate::visibility_cache`), splitting at the first hit (`RenderSettings::splits`,
+//! `RenderSettings::light_samples`), Russian roulette, and holdout (shadow-catcher) surfaces that insert synthetic objects into a
 //! photographed environment.
 //!
 //! Radiance is W·m⁻²·sr⁻¹ in linear Rec.709 along every ray. Each (pixel, sample) draws from
@@ -43,12 +45,15 @@ use crate::lights::local::LocalLights;
 use crate::lights::{EnvironmentLight, LightSample, SunDisk};
 use crate::rng::{Dimension, Rng, SampleUse};
 use crate::sampling::{power_heuristic, Frame};
+use crate::visibility_cache::{VisibilityCache, PROBES as CACHE_PROBES};
 use crate::SceneGeometry;
 
 /// Shadow rays of a pixel's visibility probe ([`RenderScene::probe_visibility`]).
 const VISIBILITY_PROBES: u32 = 4;
 /// Mixed into the seed of the visibility probes' stream, which no sample uses.
 const PROBE_SEED: u64 = 0x7669_7369_6269_6c65;
+/// Mixed into the seed of the visibility cache's probes ([`VisibilityCache`]).
+const CACHE_SEED: u64 = 0x6365_6c6c_7669_7369;
 
 /// How holdout surfaces are shaded (module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -503,14 +508,34 @@ impl RenderScene {
             return 0.0;
         }
         let mut rng = Rng::for_sample(settings.seed ^ PROBE_SEED, pixel, u64::MAX);
+        Self::visible_fraction(
+            env,
+            &self.geometry,
+            s.shadow_origin,
+            s.ng,
+            &mut rng,
+            VISIBILITY_PROBES,
+        )
+    }
+
+    /// The fraction of `probes` upper-table samples of the environment above the plane of
+    /// `normal` whose shadow rays from `origin` reach the sky (0 if none is above it).
+    fn visible_fraction(
+        env: &EnvironmentLight,
+        geometry: &SceneGeometry,
+        origin: Vec3A,
+        normal: Vec3A,
+        rng: &mut Rng,
+        probes: u32,
+    ) -> f32 {
         let (mut seen, mut drawn) = (0u32, 0u32);
-        for _ in 0..VISIBILITY_PROBES {
+        for _ in 0..probes {
             let draw = env.start_sample(rng.next_2d_bits(), true);
-            let Some(ls) = env.finish_sample(draw, Some(s.ng)) else {
+            let Some(ls) = env.finish_sample(draw, Some(normal)) else {
                 continue;
             };
             drawn += 1;
-            if !self.geometry.occluded(&shadow_ray(s.shadow_origin, &ls)) {
+            if !geometry.occluded(&shadow_ray(origin, &ls)) {
                 seen += 1;
             }
         }
@@ -519,6 +544,56 @@ impl RenderScene {
         } else {
             seen as f32 / drawn as f32
         }
+    }
+
+    /// The cache of visibilities for the control variate past the camera's hit, for a
+    /// render with `settings` (`None` where the control variate cannot apply: no
+    /// importance-sampled environment with a known upward irradiance, or no MIS).
+    pub(crate) fn visibility_cache(&self, settings: &RenderSettings) -> Option<VisibilityCache> {
+        let env = self.environment.as_ref()?;
+        if !settings.mis
+            || !env.has_upper_table()
+            || env.upward_irradiance().is_none()
+            || !matches!(
+                settings.environment_estimator,
+                EnvironmentEstimator::ImportanceSampled
+            )
+        {
+            return None;
+        }
+        let w = settings.width.max(1) as f32;
+        let (a, b) = (
+            self.camera.direction(0.5, 0.5).normalize(),
+            self.camera.direction(0.5 + 1.0 / w, 0.5).normalize(),
+        );
+        Some(VisibilityCache::new(
+            self.camera.origin(),
+            a.dot(b).clamp(-1.0, 1.0).acos(),
+        ))
+    }
+
+    /// The control variate's `α` at a level vertex past the camera's hit: the cached
+    /// visibility of its cell ([`VisibilityCache`]), measured from the cell's own stream.
+    fn cached_visibility(
+        &self,
+        cache: &VisibilityCache,
+        p: Vec3A,
+        settings: &RenderSettings,
+    ) -> f32 {
+        let (Some(env), Some(cell)) = (&self.environment, cache.cell(p)) else {
+            return 0.0;
+        };
+        cache.visibility(cell, |cell| {
+            let mut rng = Rng::for_sample(settings.seed ^ CACHE_SEED, cell.key, u64::MAX);
+            Self::visible_fraction(
+                env,
+                &self.geometry,
+                cell.origin,
+                Vec3A::Y,
+                &mut rng,
+                CACHE_PROBES,
+            )
+        })
     }
 
     /// The light samples' contributions (shadow rays, BSDF, MIS): sun, then environment.
@@ -715,6 +790,11 @@ impl RenderScene {
             let upper = self.faces_up(&s, settings);
             let env_alpha = if camera && depth == 0 {
                 self.control_variate(&s, settings, upper, sampler.visibility)
+            } else if let Some(cache) = sampler
+                .cache
+                .filter(|_| self.controllable(&s, settings, upper))
+            {
+                self.cached_visibility(cache, s.point, settings)
             } else {
                 0.0
             };
@@ -1230,7 +1310,7 @@ impl RenderScene {
 
 /// The random numbers of one camera sample's path: its stream and the bounce whose named
 /// dimensions ([`Dimension::at`]) the next draws take.
-pub(crate) struct PathSampler {
+pub(crate) struct PathSampler<'a> {
     /// The (pixel, sample) stream; unnamed draws (the lecture's loops) take its PCG part.
     pub rng: Rng,
     /// The current bounce (0: the surface the camera ray hit).
@@ -1238,15 +1318,19 @@ pub(crate) struct PathSampler {
     /// The pixel's probed visibility of the environment ([`RenderScene::probe_visibility`];
     /// 0: no control variate).
     pub visibility: f32,
+    /// The render's visibility cache, for the control variate past the camera's hit
+    /// ([`RenderScene::visibility_cache`]; `None`: none there).
+    pub cache: Option<&'a VisibilityCache>,
 }
 
-impl PathSampler {
+impl<'a> PathSampler<'a> {
     /// A path's sampler at bounce 0.
-    pub(crate) fn new(rng: Rng) -> Self {
+    pub(crate) fn new(rng: Rng, cache: Option<&'a VisibilityCache>) -> Self {
         Self {
             rng,
             bounce: 0,
             visibility: 0.0,
+            cache,
         }
     }
 
@@ -1256,6 +1340,7 @@ impl PathSampler {
             rng: self.rng.branch(k, n),
             bounce: self.bounce,
             visibility: self.visibility,
+            cache: self.cache,
         }
     }
 

@@ -41,6 +41,7 @@ mod packet;
 pub mod rng;
 pub mod sampling;
 pub mod scene;
+mod visibility_cache;
 
 use glam::{Vec2, Vec3, Vec3A};
 

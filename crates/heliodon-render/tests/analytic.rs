@@ -1077,6 +1077,48 @@ fn splitting_at_the_first_hit_keeps_the_mean_and_lowers_the_noise() {
     );
 }
 
+/// The control variate past the camera's hit (level vertices reached by the branches off a
+/// white sphere, their `α` from the visibility cache) keeps the mean: a white sphere over
+/// a plane under the colourful sky, four branches a sample, MIS on (light and BSDF
+/// samples, the control variate at the camera's hit and, from the cache, at the ground the
+/// sphere's branches reach, in its shadow and out of it) and off (light samples only, no
+/// control variate) agree within 1 % in every channel.
+#[test]
+fn the_control_variate_past_the_camera_s_hit_keeps_the_mean() {
+    let camera = Camera::look_at(
+        Vec3A::new(0.0, 1.0, 4.0),
+        Vec3A::new(0.0, 0.5, 0.0),
+        Vec3A::Y,
+        40.0,
+        1.0,
+    )
+    .unwrap();
+    let scene = RenderScene {
+        geometry: SceneGeometry::new(vec![
+            ground(200.0),
+            Shape::Sphere(Sphere::new(Vec3A::new(0.0, 0.8, 0.0), 0.6).unwrap()),
+        ])
+        .unwrap(),
+        materials: vec![diffuse(0.5), diffuse(0.9)],
+        holdout: vec![false, false],
+        camera,
+        environment: Some(colourful_sky()),
+        background: None,
+        sun: None,
+        lights: LocalLights::default(),
+    };
+    let s = RenderSettings {
+        width: 24,
+        height: 24,
+        spp: 128,
+        max_depth: 4,
+        seed: 8,
+        splits: 4,
+        ..RenderSettings::default()
+    };
+    assert_mis_on_and_off_agree(&scene, &s, 9, 0.01);
+}
+
 /// The denoiser leaves holdout pixels alone: they show the photograph behind them (here
 /// exactly, with no synthetic object to change it), whose texture is not noise and has
 /// nothing to do with the holdout material's albedo. Before, holdouts were filtered like

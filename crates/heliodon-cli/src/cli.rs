@@ -256,8 +256,8 @@ pub struct RenderArgs {
     /// Random seed (overrides [film].seed).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Quick look: a quarter of the pixels and 4 samples per pixel, written beside the
-    /// real frames (`<stem>_preview…`), never over them.
+    /// Quick look: a quarter of the pixels and 4 samples per pixel (one path and one light
+    /// sample each), written beside the real frames (`<stem>_preview…`), never over them.
     #[arg(long)]
     pub preview: bool,
     /// Re-render frames even when they are up to date (by default a frame is re-rendered

@@ -58,7 +58,8 @@ pub struct RenderOptions {
     pub lecture_estimator: Option<u32>,
     /// Hanika's shadow-terminator fix.
     pub terminator_fix: bool,
-    /// A quick look: half the width and height, at most 4 samples per pixel.
+    /// A quick look: half the width and height, at most 4 samples per pixel, no splitting
+    /// (one path and one light sample a sample).
     pub preview: bool,
     /// Denoise every frame (also on with `[film] denoise = true`).
     pub denoise: bool,
@@ -404,6 +405,8 @@ impl Scene {
             s.width = (s.width / 2).max(1);
             s.height = (s.height / 2).max(1);
             s.spp = s.spp.min(4);
+            s.splits = 1;
+            s.light_samples = 1;
         }
         Ok(s)
     }

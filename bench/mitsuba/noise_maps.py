@@ -3,13 +3,18 @@ rendered by two heliodon binaries (before and after a change), two seeds each, a
 the RMS difference of the two seeds (the noise, measured as issue 13 asks), on one scale.
 
     python3 bench/mitsuba/noise_maps.py BEFORE_BIN AFTER_BIN OUT.png [--spp 16] [--size 256]
+        [--before-spp N] [--after-spp N] [--before-args "FLAGS"] [--after-args "FLAGS"]
+
+(the same binary twice with other flags compares options, e.g. `--after-args "--splits 4"`).
 
 Needs numpy only (heliodon writes PFM, read here; the PNG is written with zlib). The scene is
 bench/mitsuba/scene.toml with the prepared bunny.obj and env.exr of bench/mitsuba/work/ (run
 compare.sh once first)."""
 
 import argparse
+import json
 import os
+import shlex
 import struct
 import subprocess
 import sys
@@ -46,11 +51,11 @@ def write_png(path, rgb8):
                 + chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b""))
 
 
-def render(binary, scene, out, seed, spp):
-    subprocess.run([binary, "render", scene, "--seed", str(seed), "--spp", str(spp),
-                    "--threads", "2", "--overwrite", "--output", out],
-                   check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return read_pfm(out)
+def render(binary, scene, out, seed, spp, flags):
+    run = subprocess.run([binary, "render", scene, "--seed", str(seed), "--spp", str(spp),
+                          "--threads", "2", "--overwrite", "--output", out, "--json", *flags],
+                         check=True, capture_output=True, text=True)
+    return read_pfm(out), json.loads(run.stdout)["frames_rendered"][0]["seconds"]
 
 
 def main():
@@ -60,6 +65,10 @@ def main():
     ap.add_argument("out")
     ap.add_argument("--spp", type=int, default=16)
     ap.add_argument("--size", type=int, default=256)
+    ap.add_argument("--before-spp", type=int)
+    ap.add_argument("--after-spp", type=int)
+    ap.add_argument("--before-args", default="")
+    ap.add_argument("--after-args", default="")
     args = ap.parse_args()
     work = os.path.join(HERE, "work")
     for name in ("bunny.obj", "env.exr"):
@@ -73,14 +82,19 @@ def main():
         scene = os.path.join(tmp, "scene.toml")
         with open(scene, "w") as f:
             f.write(text.replace('"bunny.obj"', '"../bunny.obj"').replace('"env.exr"', '"../env.exr"'))
-        renders = {}
-        for label, binary in (("before", args.before), ("after", args.after)):
-            renders[label] = [render(binary, scene, os.path.join(tmp, f"{label}{seed}.pfm"),
-                                     seed, args.spp) for seed in (1, 2)]
+        renders, seconds = {}, {}
+        for label, binary, spp, flags in (
+                ("before", args.before, args.before_spp or args.spp, args.before_args),
+                ("after", args.after, args.after_spp or args.spp, args.after_args)):
+            runs = [render(binary, scene, os.path.join(tmp, f"{label}{seed}.pfm"), seed, spp,
+                           shlex.split(flags)) for seed in (1, 2)]
+            renders[label] = [image for image, _ in runs]
+            seconds[label] = sum(t for _, t in runs) / len(runs)
     mean = renders["after"][0].mean()
     noise = {k: np.sqrt(((a - b) ** 2).mean(axis=2) / 2) for k, (a, b) in renders.items()}
     for k, n in noise.items():
-        print(f"{k}: noise {np.sqrt((n ** 2).mean()) / mean * 100:.2f} % of the mean")
+        print(f"{k}: noise {np.sqrt((n ** 2).mean()) / mean * 100:.2f} % of the mean, "
+              f"{seconds[k]:.2f} s")
     top = np.percentile(noise["before"], 99.5)
     tone = lambda x: np.clip((x / (x + 2 * mean)) ** (1 / 2.2), 0, 1)
     row1 = np.concatenate([tone(renders["before"][0]), tone(renders["after"][0])], axis=1)

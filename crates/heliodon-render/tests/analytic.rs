@@ -985,35 +985,9 @@ fn splitting_at_the_first_hit_keeps_the_mean_and_lowers_the_noise() {
     }
     assert_mis_on_and_off_agree(&scene, &split, 12, 0.01);
     assert_mis_on_and_off_agree(&scene, &lights, 13, 0.01);
-    let noise = |settings: RenderSettings| {
-        let a = render(
-            &scene,
-            &RenderSettings {
-                seed: 21,
-                ..settings
-            },
-            &|_| {},
-        );
-        let b = render(
-            &scene,
-            &RenderSettings {
-                seed: 22,
-                ..settings
-            },
-            &|_| {},
-        );
-        let squares: f64 = a
-            .image
-            .data()
-            .iter()
-            .zip(b.image.data())
-            .map(|(&x, &y)| f64::from(x - y).powi(2))
-            .sum();
-        (squares / a.image.data().len() as f64).sqrt()
-    };
     let (n1, n4) = (
-        noise(RenderSettings { spp: 16, ..s }),
-        noise(RenderSettings { spp: 16, ..split }),
+        two_seed_noise(&scene, RenderSettings { spp: 16, ..s }, [21, 22]),
+        two_seed_noise(&scene, RenderSettings { spp: 16, ..split }, [21, 22]),
     );
     assert!(
         n4 < 0.7 * n1,
@@ -1032,49 +1006,40 @@ fn splitting_at_the_first_hit_keeps_the_mean_and_lowers_the_noise() {
         )),
         ..sunlit_sphere()
     };
-    let sun_noise = |settings: RenderSettings| {
-        let a = render(
-            &sun_only,
-            &RenderSettings {
-                seed: 31,
-                ..settings
-            },
-            &|_| {},
-        );
-        let b = render(
-            &sun_only,
-            &RenderSettings {
-                seed: 32,
-                ..settings
-            },
-            &|_| {},
-        );
-        let squares: f64 = a
-            .image
-            .data()
-            .iter()
-            .zip(b.image.data())
-            .map(|(&x, &y)| f64::from(x - y).powi(2))
-            .sum();
-        (squares / a.image.data().len() as f64).sqrt()
+    let direct = RenderSettings {
+        spp: 16,
+        max_depth: 1,
+        ..s
     };
     let (m1, m3) = (
-        sun_noise(RenderSettings {
-            spp: 16,
-            max_depth: 1,
-            ..s
-        }),
-        sun_noise(RenderSettings {
-            spp: 16,
-            max_depth: 1,
-            light_samples: 3,
-            ..s
-        }),
+        two_seed_noise(&sun_only, direct, [31, 32]),
+        two_seed_noise(
+            &sun_only,
+            RenderSettings {
+                light_samples: 3,
+                ..direct
+            },
+            [31, 32],
+        ),
     );
     assert!(
         m3 < 0.9 * m1,
         "noise {m3} with three light samples, {m1} with one"
     );
+}
+
+/// The RMS difference of two renders of `scene` with `settings` at `seeds` (the noise, as
+/// issue 13 measures it), in the image's units.
+fn two_seed_noise(scene: &RenderScene, settings: RenderSettings, seeds: [u64; 2]) -> f64 {
+    let [a, b] = seeds.map(|seed| render(scene, &RenderSettings { seed, ..settings }, &|_| {}));
+    let squares: f64 = a
+        .image
+        .data()
+        .iter()
+        .zip(b.image.data())
+        .map(|(&x, &y)| f64::from(x - y).powi(2))
+        .sum();
+    (squares / a.image.data().len() as f64).sqrt()
 }
 
 /// The control variate past the camera's hit (level vertices reached by the branches off a

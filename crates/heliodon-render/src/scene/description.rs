@@ -214,12 +214,12 @@ pub struct FilmDescription {
     /// Paths each camera sample continues from the surface it hits, sharing the camera ray
     /// and its light samples ([`crate::integrator::RenderSettings::splits`]; 1 when absent);
     /// range-checked by the application layer.
-    #[serde(default = "default_splits")]
+    #[serde(default = "one")]
     pub splits: u32,
     /// Light samples at the surface a camera ray hits
     /// ([`crate::integrator::RenderSettings::light_samples`]; 1 when absent); range-checked by
     /// the application layer.
-    #[serde(default = "default_splits")]
+    #[serde(default = "one")]
     pub light_samples: u32,
     /// Pixel reconstruction filter, one of [`crate::filter::Filter::NAMES`] (`box` when
     /// absent).
@@ -231,7 +231,8 @@ pub struct FilmDescription {
     pub light_sampler: Option<String>,
 }
 
-fn default_splits() -> u32 {
+/// The default of `splits` and `light_samples`: one.
+fn one() -> u32 {
     1
 }
 

@@ -788,7 +788,8 @@ impl RenderScene {
             // rays, which do (each draw from its own named dimension).
             let s = self.shade(&hit, ray.dir, settings);
             let upper = self.faces_up(&s, settings);
-            let env_alpha = if camera && depth == 0 {
+            let first_hit = camera && depth == 0;
+            let env_alpha = if first_hit {
                 self.control_variate(&s, settings, upper, sampler.visibility)
             } else if let Some(cache) = sampler
                 .cache
@@ -799,7 +800,6 @@ impl RenderScene {
                 0.0
             };
             sampler.bounce = depth;
-            let first_hit = camera && depth == 0;
             let counts = SampleCounts {
                 light: if first_hit && self.samples_lights_at_first_hit(settings) {
                     settings.light_samples as f32

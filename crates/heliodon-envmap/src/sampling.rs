@@ -709,6 +709,20 @@ impl EnvironmentSampler {
     /// ([`Self::radiance_mis_pdf_f32`] with the same `upper`).
     #[inline]
     pub fn start_draw(&self, bits: [u32; 2], upper: bool) -> EnvironmentDraw {
+        self.start_draw_prefetching(bits, upper, &mut |_| {})
+    }
+
+    /// [`Self::start_draw`], asking the cache (`prefetch(address)`, the caller's prefetch
+    /// instruction) for the cells its column search reads and the texels that
+    /// [`Self::finish_draw`] reads, as soon as the draw knows where they are: the search
+    /// then waits for its rows once, and the radiance lookup not at all. The draw is
+    /// unchanged.
+    pub fn start_draw_prefetching(
+        &self,
+        bits: [u32; 2],
+        upper: bool,
+        prefetch: &mut impl FnMut(*const u8),
+    ) -> EnvironmentDraw {
         let empty = EnvironmentDraw {
             bits,
             pixel: [0; 2],
@@ -722,7 +736,16 @@ impl EnvironmentSampler {
         };
         let upper = upper && warp.has_upper();
         let [u1, u2] = bits.map(|b| (f64::from(b) + 0.5) / FULL_RANGE as f64);
-        let Some(s) = warp.sample(u1, u2, upper) else {
+        let w = self.map.image().width() as usize;
+        let cells = |a: usize, b: usize, lo: usize, hi: usize| {
+            warp.prefetch_cells(a, b, lo, hi, prefetch);
+            for y in [a, b] {
+                for x in [lo, hi + 1] {
+                    prefetch((&self.texels[y * w + x % w] as *const [u16; 4]).cast());
+                }
+            }
+        };
+        let Some(s) = warp.sample_seeing_cells(u1, u2, upper, cells) else {
             return empty;
         };
         let (w, h) = (self.map.image().width(), self.map.image().height());
@@ -1448,6 +1471,51 @@ mod tests {
         // The linear tail below the horizon holds a small fraction of the density (4 of
         // 20 000 measured).
         assert!(below < n / 100, "{below} of {n} below the horizon");
+    }
+
+    /// `start_draw_prefetching` draws what `start_draw` draws, whole-sphere and upper, and
+    /// asks for eight addresses: the two rows' cells at both ends of the column search, then
+    /// the texels of those rows at both ends of the cells, among which lie the rows of the
+    /// radiance lookup's four taps at the point drawn.
+    #[test]
+    fn prefetching_draws_are_the_draws() {
+        let sampler = EnvironmentSampler::new(sky_map(ProjectionKind::LatLong, 64));
+        let texel = |i: usize| &sampler.texels[i] as *const [u16; 4] as usize;
+        let w = sampler.map.image().width() as usize;
+        let mut rng = SplitMix(5);
+        let bits = |rng: &mut SplitMix| (rng.next() * 4_294_967_296.0) as u32;
+        for upper in [false, true] {
+            for _ in 0..2000 {
+                let b = [bits(&mut rng), bits(&mut rng)];
+                let mut asked = Vec::new();
+                let draw =
+                    sampler.start_draw_prefetching(b, upper, &mut |p| asked.push(p as usize));
+                assert_eq!(draw, sampler.start_draw(b, upper));
+                assert_eq!(asked.len(), 8, "{b:?}");
+                assert!(asked[4..]
+                    .iter()
+                    .all(|&p| p >= texel(0) && p <= texel(sampler.texels.len() - 1)));
+                let rows: Vec<usize> = asked[4..]
+                    .iter()
+                    .map(|&p| (p - texel(0)) / std::mem::size_of::<[u16; 4]>() / w)
+                    .collect();
+                let ([i00, i10, i01, i11], _, ty) =
+                    sampler.map.bilinear_taps(draw.uv[0], draw.uv[1]);
+                // The second row's taps weigh nothing where the filter clamps (ty = 0).
+                let weighed = if ty > 0.0 {
+                    &[i00, i10, i01, i11][..]
+                } else {
+                    &[i00, i10]
+                };
+                for &tap in weighed {
+                    assert!(
+                        rows.contains(&(tap / w)),
+                        "tap row {} not in {rows:?}",
+                        tap / w
+                    );
+                }
+            }
+        }
     }
 
     /// `rotate_small` against the library's `sin_cos` of the sum, over the whole circle

@@ -35,6 +35,7 @@
 //!   the scene's lamps shed on the surface through the holdout material's reflectance.
 
 use glam::Vec3A;
+use heliodon_envmap::sampling::EnvironmentDraw;
 
 use crate::bsdf::{BsdfSample, Material};
 use crate::camera::Camera;
@@ -46,7 +47,7 @@ use crate::lights::{EnvironmentLight, LightSample, SunDisk};
 use crate::rng::{Dimension, Rng, SampleUse};
 use crate::sampling::{power_heuristic, Frame};
 use crate::visibility_cache::{VisibilityCache, PROBES as CACHE_PROBES};
-use crate::SceneGeometry;
+use crate::{Isa, SceneGeometry};
 
 /// Shadow rays of a pixel's visibility probe ([`RenderScene::probe_visibility`]).
 const VISIBILITY_PROBES: u32 = 4;
@@ -54,6 +55,26 @@ const VISIBILITY_PROBES: u32 = 4;
 const PROBE_SEED: u64 = 0x7669_7369_6269_6c65;
 /// Mixed into the seed of the visibility cache's probes ([`VisibilityCache`]).
 const CACHE_SEED: u64 = 0x6365_6c6c_7669_7369;
+
+/// The environment light's draw of `bits` ([`EnvironmentLight::start_sample`]), with what
+/// it reads next prefetched where the CPU allows (the instruction comes with the
+/// geometry's [`Isa`]): on a map larger than the cache, its column search and the radiance
+/// lookup at the point drawn each wait for memory otherwise.
+#[inline]
+fn start_environment_draw(
+    geometry: &SceneGeometry,
+    env: &EnvironmentLight,
+    bits: [u32; 2],
+    upper: bool,
+) -> EnvironmentDraw {
+    #[cfg(target_arch = "x86_64")]
+    if let Isa::Avx2(v3) = geometry.isa() {
+        use core::arch::x86_64::_MM_HINT_T0;
+        let mut prefetch = |p: *const u8| v3.sse._mm_prefetch::<_MM_HINT_T0>(p.cast());
+        return env.start_sample_prefetching(bits, upper, &mut prefetch);
+    }
+    env.start_sample(bits, upper)
+}
 
 /// How holdout surfaces are shaded (module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -384,7 +405,8 @@ impl RenderScene {
                     // carries the level surface's term (`controlled_light_sample`).
                     let above = (!s.material.transmits() && env_alpha == 0.0).then_some(s.ng);
                     let bits = sampler.get_2d_bits(SampleUse::Environment);
-                    drawn.environment = env.finish_sample(env.start_sample(bits, upper), above);
+                    let draw = start_environment_draw(&self.geometry, env, bits, upper);
+                    drawn.environment = env.finish_sample(draw, above);
                 }
                 EnvironmentEstimator::Lecture { directions } => {
                     drawn.lecture =
@@ -530,7 +552,7 @@ impl RenderScene {
     ) -> f32 {
         let (mut seen, mut drawn) = (0u32, 0u32);
         for _ in 0..probes {
-            let draw = env.start_sample(rng.next_2d_bits(), true);
+            let draw = start_environment_draw(geometry, env, rng.next_2d_bits(), true);
             let Some(ls) = env.finish_sample(draw, Some(normal)) else {
                 continue;
             };

@@ -349,12 +349,30 @@ impl BilinearWarp {
     /// and `v`, `u2` the column cell and `u`. `None` (a zero contribution) in the
     /// probability-zero case of a blend of rows without weight.
     pub(super) fn sample(&self, u1: f64, u2: f64, upper: bool) -> Option<WarpSample> {
+        self.sample_seeing_cells(u1, u2, upper, |_, _, _, _| {})
+    }
+
+    /// [`Self::sample`], calling `cells(a, b, lo, hi)` as soon as the rows `a`, `b` and the
+    /// cells `lo ..= hi` of the column search are known (before the search, and before the
+    /// radiance lookup at the point drawn, which reads texels of rows `a` and `b` between
+    /// `lo` and `hi + 1`): for prefetching them. The column guide is read first, so that
+    /// the wait for it overlaps the row's arithmetic.
+    pub(super) fn sample_seeing_cells(
+        &self,
+        u1: f64,
+        u2: f64,
+        upper: bool,
+        cells: impl FnOnce(usize, usize, usize, usize),
+    ) -> Option<WarpSample> {
         let table = self.table(upper);
         let cdf = &table.cdf;
         let n = self.segments.len();
         let target = u1 * cdf[n];
         let k = self.segment_index(table, u1);
+        // The last cell x < W with C(x) ≤ target lies between the segment's guide bounds.
+        let (lo, hi) = self.column_range(k, u2);
         let seg = self.segments[k];
+        cells(seg.a, seg.b, lo, hi);
         let (ka, kb) = (table.factor[seg.a], table.factor[seg.b]);
         let mass = cdf[k + 1] - cdf[k];
         let r = if mass > 0.0 {
@@ -378,8 +396,6 @@ impl BilinearWarp {
             return None;
         }
         let target = u2 * total;
-        // The last cell x < W with C(x) ≤ target, between the segment's guide bounds.
-        let (lo, hi) = self.column_range(k, u2);
         let x = search_from(c, w, target, lo, hi);
         let g0 = wa * f64::from(sa[x][1]) + wb * f64::from(sb[x][1]);
         let g1 = wa * f64::from(sa[x + 1][1]) + wb * f64::from(sb[x + 1][1]);
@@ -467,13 +483,26 @@ impl BilinearWarp {
         let k = self.segment_index(self.table(upper), u1);
         let (lo, hi) = self.column_range(k, u2);
         let seg = self.segments[k];
+        self.prefetch_cells(seg.a, seg.b, lo, hi, prefetch);
+        (seg.a, seg.b, lo, hi + 1)
+    }
+
+    /// Calls `prefetch` with the addresses of the first and last cell of `lo ..= hi` in
+    /// rows `a` and `b`' cumulative tables: what a column search there reads.
+    pub(super) fn prefetch_cells(
+        &self,
+        a: usize,
+        b: usize,
+        lo: usize,
+        hi: usize,
+        prefetch: &mut impl FnMut(*const u8),
+    ) {
         let w = self.width;
-        for y in [seg.a, seg.b] {
+        for y in [a, b] {
             let row = &self.cumulative[y * (w + 1)..(y + 1) * (w + 1)];
             prefetch(row[lo..].as_ptr().cast());
             prefetch(row[hi + 1..].as_ptr().cast());
         }
-        (seg.a, seg.b, lo, hi + 1)
     }
 
     /// The rows and the weight `t` of the second of the lattice at `v`: the same clamping
@@ -677,6 +706,31 @@ mod tests {
                             &warp.cumulative[y * (w + 1) + x] as *const [f32; 2] as usize
                         };
                         assert_eq!(asked, [cell(a, lo), cell(a, hi), cell(b, lo), cell(b, hi)]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// `sample_seeing_cells` draws what `sample` draws and names, once, the rows and cells
+    /// that `prefetch_rows` names for the same numbers (its end exclusive), both tables,
+    /// with and without a horizon edge.
+    #[test]
+    fn seen_cells_are_the_prefetched_ones() {
+        let (w, h) = (256, 128);
+        for edge in [false, true] {
+            let warp = BilinearWarp::new(&weights(w, h), w, h, edge).unwrap();
+            for upper in [false, true] {
+                for i in 0..48 {
+                    for j in 0..48 {
+                        let (u1, u2) = ((i as f64 + 0.29) / 48.0, (j as f64 + 0.83) / 48.0);
+                        let (a, b, lo, end) = warp.prefetch_rows(u1, u2, upper, &mut |_| {});
+                        let mut seen = Vec::new();
+                        let s = warp.sample_seeing_cells(u1, u2, upper, |a, b, lo, hi| {
+                            seen.push((a, b, lo, hi));
+                        });
+                        assert_eq!(s, warp.sample(u1, u2, upper));
+                        assert_eq!(seen, [(a, b, lo, end - 1)], "{u1} {u2} upper {upper}");
                     }
                 }
             }

@@ -226,6 +226,19 @@ impl EnvironmentLight {
         self.sampler.start_draw(bits, upper)
     }
 
+    /// [`EnvironmentLight::start_sample`], asking the cache (`prefetch`, the prefetch
+    /// instruction) for the tables' cells it searches and the texels that
+    /// [`EnvironmentLight::finish_sample`] reads as soon as the draw knows where they lie
+    /// (`heliodon_envmap`'s `EnvironmentSampler::start_draw_prefetching`). The same draw.
+    pub fn start_sample_prefetching(
+        &self,
+        bits: [u32; 2],
+        upper: bool,
+        prefetch: &mut impl FnMut(*const u8),
+    ) -> EnvironmentDraw {
+        self.sampler.start_draw_prefetching(bits, upper, prefetch)
+    }
+
     /// Asks the cache for what [`EnvironmentLight::start_sample`] and
     /// [`EnvironmentLight::finish_sample`] of `bits` will read, in two passes over several
     /// draws (`rows` false, then true; `heliodon_envmap`'s

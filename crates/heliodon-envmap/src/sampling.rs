@@ -736,14 +736,9 @@ impl EnvironmentSampler {
         };
         let upper = upper && warp.has_upper();
         let [u1, u2] = bits.map(|b| (f64::from(b) + 0.5) / FULL_RANGE as f64);
-        let w = self.map.image().width() as usize;
         let cells = |a: usize, b: usize, lo: usize, hi: usize| {
             warp.prefetch_cells(a, b, lo, hi, prefetch);
-            for y in [a, b] {
-                for x in [lo, hi + 1] {
-                    prefetch((&self.texels[y * w + x % w] as *const [u16; 4]).cast());
-                }
-            }
+            self.prefetch_texels(a, b, lo, hi + 1, prefetch);
         };
         let Some(s) = warp.sample_seeing_cells(u1, u2, upper, cells) else {
             return empty;
@@ -790,9 +785,22 @@ impl EnvironmentSampler {
             return;
         }
         let (a, b, lo, hi) = warp.prefetch_rows(u1, u2, upper, prefetch);
+        self.prefetch_texels(a, b, lo, hi, prefetch);
+    }
+
+    /// Calls `prefetch` with the addresses of the texels of rows `a` and `b` at columns
+    /// `first` and `last` (modulo the width): the ends of what a draw between them looks up.
+    fn prefetch_texels(
+        &self,
+        a: usize,
+        b: usize,
+        first: usize,
+        last: usize,
+        prefetch: &mut impl FnMut(*const u8),
+    ) {
         let w = self.map.image().width() as usize;
         for y in [a, b] {
-            for x in [lo, hi] {
+            for x in [first, last] {
                 prefetch((&self.texels[y * w + x % w] as *const [u16; 4]).cast());
             }
         }

@@ -47,7 +47,7 @@ use crate::lights::{EnvironmentLight, LightSample, SunDisk};
 use crate::rng::{Dimension, Rng, SampleUse};
 use crate::sampling::{power_heuristic, Frame};
 use crate::visibility_cache::{VisibilityCache, PROBES as CACHE_PROBES};
-use crate::{Isa, SceneGeometry};
+use crate::SceneGeometry;
 
 /// Shadow rays of a pixel's visibility probe ([`RenderScene::probe_visibility`]).
 const VISIBILITY_PROBES: u32 = 4;
@@ -57,8 +57,8 @@ const PROBE_SEED: u64 = 0x7669_7369_6269_6c65;
 const CACHE_SEED: u64 = 0x6365_6c6c_7669_7369;
 
 /// The environment light's draw of `bits` ([`EnvironmentLight::start_sample`]), with what
-/// it reads next prefetched where the CPU allows (the instruction comes with the
-/// geometry's [`Isa`]): on a map larger than the cache, its column search and the radiance
+/// it reads next prefetched where the CPU allows (the instruction comes with the geometry's
+/// [`crate::Isa`]): on a map larger than the cache, its column search and the radiance
 /// lookup at the point drawn each wait for memory otherwise.
 #[inline]
 fn start_environment_draw(
@@ -68,11 +68,13 @@ fn start_environment_draw(
     upper: bool,
 ) -> EnvironmentDraw {
     #[cfg(target_arch = "x86_64")]
-    if let Isa::Avx2(v3) = geometry.isa() {
+    if let crate::Isa::Avx2(v3) = geometry.isa() {
         use core::arch::x86_64::_MM_HINT_T0;
         let mut prefetch = |p: *const u8| v3.sse._mm_prefetch::<_MM_HINT_T0>(p.cast());
         return env.start_sample_prefetching(bits, upper, &mut prefetch);
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = geometry;
     env.start_sample(bits, upper)
 }
 

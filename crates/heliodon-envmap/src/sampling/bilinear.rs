@@ -487,8 +487,8 @@ impl BilinearWarp {
         (seg.a, seg.b, lo, hi + 1)
     }
 
-    /// Calls `prefetch` with the addresses of the first and last cell of `lo ..= hi` in
-    /// rows `a` and `b`' cumulative tables: what a column search there reads.
+    /// Calls `prefetch` with the addresses of the first and last cell of `lo ..= hi` in the
+    /// cumulative tables of rows `a` and `b`: what a column search there reads.
     pub(super) fn prefetch_cells(
         &self,
         a: usize,

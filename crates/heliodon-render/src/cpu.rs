@@ -54,11 +54,11 @@ impl Default for AdaptiveSampling {
 /// under `Σ nᵢ = N`, a Lagrange multiplier; Neyman allocation in stratified sampling,
 /// Cochran 1977, *Sampling Techniques*, §5.5): a pixel twice as noisy takes twice the
 /// samples, where stopping at a target error ([`AdaptiveSampling`]) gives it four times.
-/// The factor `nᵢ = k σᵢ` comes from a pilot ([`spread_factor`]): the minimum number of
+/// The factor `nᵢ = k σᵢ` comes from a pilot (`spread_factor`): the minimum number of
 /// samples at every fourth pixel of every fourth row, from streams of their own (1/16 of
 /// the image's pixels, a quarter of the mean spp each), with `k` such that the pilot pixels'
 /// targets, clamped to the minimum and the cap, average to the mean. Each pixel then takes
-/// its minimum and, from those samples' `σᵢ`, sets its target once ([`spread_target`]):
+/// its minimum and, from those samples' `σᵢ`, sets its target once (`spread_target`):
 /// deciding again after every batch would stop a pixel at the first batch whose estimate
 /// happened to come out low, and the image would take half its budget (measured). As with
 /// adaptive sampling, a count chosen from a pixel's own samples biases it slightly towards

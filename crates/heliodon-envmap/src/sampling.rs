@@ -759,35 +759,6 @@ impl EnvironmentSampler {
         }
     }
 
-    /// Prefetching for [`Self::start_draw`] and [`Self::finish_draw`], for a caller with
-    /// several draws ahead (the first vertices of a pixel's samples): on a large map each
-    /// draw waits for memory three times in a chain (its segment's column guide, then the
-    /// two rows' cells it searches, then the texels there), hundreds of cycles each. Called
-    /// for each draw with `rows` false, then for each again with `rows` true, the draws'
-    /// waits overlap instead: the first pass asks for the column guides, the second reads
-    /// them and asks for the rows' cells and the texels at both ends of the cells searched.
-    /// `prefetch(address)` is the caller's prefetch instruction. The draws are unchanged,
-    /// only sooner in cache; nothing is asked for where `start_draw` reads no tables.
-    pub fn prefetch_draw(
-        &self,
-        bits: [u32; 2],
-        upper: bool,
-        rows: bool,
-        prefetch: &mut impl FnMut(*const u8),
-    ) {
-        let Some(warp) = self.bilinear.as_ref().filter(|_| !self.texels.is_empty()) else {
-            return;
-        };
-        let upper = upper && warp.has_upper();
-        let [u1, u2] = bits.map(|b| (f64::from(b) + 0.5) / FULL_RANGE as f64);
-        if !rows {
-            warp.prefetch_guide(u1, u2, upper, prefetch);
-            return;
-        }
-        let (a, b, lo, hi) = warp.prefetch_rows(u1, u2, upper, prefetch);
-        self.prefetch_texels(a, b, lo, hi, prefetch);
-    }
-
     /// Calls `prefetch` with the addresses of the texels of rows `a` and `b` at columns
     /// `first` and `last` (modulo the width): the ends of what a draw between them looks up.
     fn prefetch_texels(

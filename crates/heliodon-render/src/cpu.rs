@@ -10,7 +10,6 @@ use rayon::prelude::*;
 
 use heliodon_image::RgbImage;
 
-use crate::bvh::Isa;
 use crate::film::{assemble, PixelSums, RadianceSums, RenderOutput};
 use crate::filter::FilterSampler;
 use crate::geometry::{Hit, Ray};
@@ -258,7 +257,6 @@ fn render_pixels(
     let filter = FilterSampler::new(settings.filter);
     let cancelled = AtomicBool::new(false);
     let unwind_payload = Mutex::new(None);
-    let isa = scene.geometry.isa();
     let cache = scene.visibility_cache(settings);
     let rows: Vec<_> = (0..h)
         .into_par_iter()
@@ -304,11 +302,6 @@ fn render_pixels(
                             std::array::from_fn(|i| start(sample + i as u32));
                         let rays = starts.each_ref().map(|s| s.0);
                         let hits = scene.geometry.intersect_packet(&rays);
-                        #[cfg(target_arch = "x86_64")]
-                        if let Isa::Avx2(v3) = isa {
-                            let samplers = starts.each_ref().map(|s| &s.1);
-                            scene.prefetch_first_draws(v3, &rays, &samplers, &hits, settings);
-                        }
                         for (s, hit) in starts.into_iter().zip(hits) {
                             add(s, hit);
                         }

@@ -1193,62 +1193,6 @@ impl RenderScene {
         self.light_sample_contribution(s, &ls, &light_only, SampleCounts::ONE)
     }
 
-    /// Prefetches the environment light draws that camera samples will make at their first
-    /// vertex (camera rays `rays` with samplers `samplers`, their nearest hits `hits`), as
-    /// the samples' paths then run one after the other: on a large map each draw waits for
-    /// memory three times in a chain, and here the waits of all of them overlap
-    /// ([`EnvironmentLight::prefetch_sample`]). Which table a vertex draws from is guessed
-    /// from the hit ([`Self::faces_up`] without the terminator's displacement); a wrong
-    /// guess only wastes a prefetch. The draws themselves are unchanged.
-    #[cfg(target_arch = "x86_64")]
-    pub(crate) fn prefetch_first_draws(
-        &self,
-        v3: pulp::x86::V3,
-        rays: &[Ray],
-        samplers: &[&PathSampler],
-        hits: &[Option<Hit>],
-        settings: &RenderSettings,
-    ) {
-        use core::arch::x86_64::_MM_HINT_T0;
-        let Some(env) = self.environment.as_ref().filter(|_| {
-            matches!(
-                settings.environment_estimator,
-                EnvironmentEstimator::ImportanceSampled
-            )
-        }) else {
-            return;
-        };
-        if self.samples_lights_at_first_hit(settings) {
-            // The draws come from the light samples' own streams.
-            return;
-        }
-        let upper_table = settings.mis && env.has_upper_table();
-        let mut draws = [None; crate::PACKET_SIZE];
-        for (((draw, ray), sampler), hit) in draws.iter_mut().zip(rays).zip(samplers).zip(hits) {
-            let Some(hit) = hit else { continue };
-            let material = self.materials[hit.shape as usize];
-            if material.is_delta() {
-                continue;
-            }
-            let Some(bits) = sampler
-                .rng
-                .peek_2d_bits(Dimension::at(SampleUse::Environment, 0))
-            else {
-                continue;
-            };
-            let ng = hit.geometric_normal;
-            let up = if ng.dot(ray.dir) > 0.0 { -ng.y } else { ng.y };
-            let upper = upper_table && !material.transmits() && up >= 0.99;
-            *draw = Some((bits, upper));
-        }
-        let mut prefetch = |p: *const u8| v3.sse._mm_prefetch::<_MM_HINT_T0>(p.cast());
-        for rows in [false, true] {
-            for &(bits, upper) in draws.iter().flatten() {
-                env.prefetch_sample(bits, upper, rows, &mut prefetch);
-            }
-        }
-    }
-
     /// One camera sample, given its camera ray's nearest hit `hit`
     /// (`self.geometry.intersect(&ray)`, or the same from a packet): what it saw, and the
     /// first surface it hit (for the film's albedo, normal and depth layers).

@@ -450,43 +450,6 @@ impl BilinearWarp {
         )
     }
 
-    /// What [`Self::sample`] reads first on a large map, for prefetching several draws at
-    /// once: `prefetch` is called with the address of the column-guide entries of the draw's
-    /// segment (the marginal table it searches before them is small and stays in cache).
-    pub(super) fn prefetch_guide(
-        &self,
-        u1: f64,
-        u2: f64,
-        upper: bool,
-        prefetch: &mut impl FnMut(*const u8),
-    ) {
-        let k = self.segment_index(self.table(upper), u1);
-        prefetch(
-            self.column_guide[self.column_guide_index(k, u2)..]
-                .as_ptr()
-                .cast(),
-        );
-    }
-
-    /// What [`Self::sample`] reads next, once the column-guide entries are in cache (it
-    /// reads them): `prefetch` is called with the addresses of the first and last cell of
-    /// the column search in each of the segment's two rows. Returns those rows and cells,
-    /// `(a, b, lo, hi)`: the draw's cell lies in `lo .. hi` (`hi ≤ W`), and its radiance
-    /// comes from the texels of rows `a` and `b` at its two ends.
-    pub(super) fn prefetch_rows(
-        &self,
-        u1: f64,
-        u2: f64,
-        upper: bool,
-        prefetch: &mut impl FnMut(*const u8),
-    ) -> (usize, usize, usize, usize) {
-        let k = self.segment_index(self.table(upper), u1);
-        let (lo, hi) = self.column_range(k, u2);
-        let seg = self.segments[k];
-        self.prefetch_cells(seg.a, seg.b, lo, hi, prefetch);
-        (seg.a, seg.b, lo, hi + 1)
-    }
-
     /// Calls `prefetch` with the addresses of the first and last cell of `lo ..= hi` in the
     /// cumulative tables of rows `a` and `b`: what a column search there reads.
     pub(super) fn prefetch_cells(
@@ -671,13 +634,13 @@ mod tests {
         assert_eq!(warp.pdf_uv(8.5 / w as f64, v, false), 0.0);
     }
 
-    /// What `prefetch_rows` asks for holds what the draw reads: the draw's point lies
-    /// between the two node rows it names and in a cell of the range it names, and the
-    /// addresses are those of the two rows' cells at the ends of that range (stratified
-    /// draws over a map wide enough for the column guide to narrow the search, both
-    /// tables, with and without a horizon edge).
+    /// `sample_seeing_cells` draws what `sample` draws and names, once, the rows and cells
+    /// it reads: the point lies between the two node rows named and in a cell of the range
+    /// named, and `prefetch_cells` asks for those rows' cells at both ends of the range
+    /// (stratified draws over a map wide enough for the column guide to narrow the search,
+    /// both tables, with and without a horizon edge).
     #[test]
-    fn prefetched_rows_hold_the_draws_cell() {
+    fn seen_cells_hold_the_draws_cell() {
         let (w, h) = (256, 128);
         for edge in [false, true] {
             let warp = BilinearWarp::new(&weights(w, h), w, h, edge).unwrap();
@@ -685,14 +648,20 @@ mod tests {
                 for i in 0..64 {
                     for j in 0..64 {
                         let (u1, u2) = ((i as f64 + 0.37) / 64.0, (j as f64 + 0.61) / 64.0);
-                        let mut asked = Vec::new();
-                        let (a, b, lo, hi) =
-                            warp.prefetch_rows(u1, u2, upper, &mut |p| asked.push(p as usize));
-                        let s = warp.sample(u1, u2, upper).unwrap();
+                        let mut seen = Vec::new();
+                        let s = warp
+                            .sample_seeing_cells(u1, u2, upper, |a, b, lo, hi| {
+                                seen.push((a, b, lo, hi));
+                            })
+                            .unwrap();
+                        assert_eq!(Some(s), warp.sample(u1, u2, upper));
+                        let [(a, b, lo, hi)] = seen[..] else {
+                            panic!("{u1} {u2}: cells named {} times", seen.len());
+                        };
                         let x = ((s.u * w as f64 - 0.5).floor() as i64).rem_euclid(w as i64);
                         assert!(
-                            (lo as i64..hi as i64).contains(&x),
-                            "{u1} {u2}: cell {x} outside {lo}..{hi}"
+                            (lo as i64..=hi as i64).contains(&x),
+                            "{u1} {u2}: cell {x} outside {lo}..={hi}"
                         );
                         let (va, vb) = ((a as f64 + 0.5) / h as f64, (b as f64 + 0.5) / h as f64);
                         let half = 0.5 / h as f64;
@@ -705,32 +674,12 @@ mod tests {
                         let cell = |y: usize, x: usize| {
                             &warp.cumulative[y * (w + 1) + x] as *const [f32; 2] as usize
                         };
-                        assert_eq!(asked, [cell(a, lo), cell(a, hi), cell(b, lo), cell(b, hi)]);
-                    }
-                }
-            }
-        }
-    }
-
-    /// `sample_seeing_cells` draws what `sample` draws and names, once, the rows and cells
-    /// that `prefetch_rows` names for the same numbers (its end exclusive), both tables,
-    /// with and without a horizon edge.
-    #[test]
-    fn seen_cells_are_the_prefetched_ones() {
-        let (w, h) = (256, 128);
-        for edge in [false, true] {
-            let warp = BilinearWarp::new(&weights(w, h), w, h, edge).unwrap();
-            for upper in [false, true] {
-                for i in 0..48 {
-                    for j in 0..48 {
-                        let (u1, u2) = ((i as f64 + 0.29) / 48.0, (j as f64 + 0.83) / 48.0);
-                        let (a, b, lo, end) = warp.prefetch_rows(u1, u2, upper, &mut |_| {});
-                        let mut seen = Vec::new();
-                        let s = warp.sample_seeing_cells(u1, u2, upper, |a, b, lo, hi| {
-                            seen.push((a, b, lo, hi));
-                        });
-                        assert_eq!(s, warp.sample(u1, u2, upper));
-                        assert_eq!(seen, [(a, b, lo, end - 1)], "{u1} {u2} upper {upper}");
+                        let mut asked = Vec::new();
+                        warp.prefetch_cells(a, b, lo, hi, &mut |p| asked.push(p as usize));
+                        assert_eq!(
+                            asked,
+                            [cell(a, lo), cell(a, hi + 1), cell(b, lo), cell(b, hi + 1)]
+                        );
                     }
                 }
             }

@@ -239,20 +239,6 @@ impl EnvironmentLight {
         self.sampler.start_draw_prefetching(bits, upper, prefetch)
     }
 
-    /// Asks the cache for what [`EnvironmentLight::start_sample`] and
-    /// [`EnvironmentLight::finish_sample`] of `bits` will read, in two passes over several
-    /// draws (`rows` false, then true; `heliodon_envmap`'s
-    /// `EnvironmentSampler::prefetch_draw`), `prefetch` being the prefetch instruction.
-    pub fn prefetch_sample(
-        &self,
-        bits: [u32; 2],
-        upper: bool,
-        rows: bool,
-        prefetch: &mut impl FnMut(*const u8),
-    ) {
-        self.sampler.prefetch_draw(bits, upper, rows, prefetch);
-    }
-
     /// Whether [`EnvironmentLight::start_sample`] can draw from the upper distribution (else
     /// `upper` is ignored).
     pub fn has_upper_table(&self) -> bool {

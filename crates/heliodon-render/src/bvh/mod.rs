@@ -17,7 +17,8 @@
 //! SSE2 / NEON) otherwise, with the same results bit for bit. The near and far plane of
 //! each axis are picked once per ray from the sign of its direction (Williams et al. 2005,
 //! "An Efficient and Robust Ray–Box Intersection Algorithm", JGT 10(1), §3), and hit
-//! children are visited nearest first (only the hit ones are sorted). The structure is
+//! children are visited nearest first; with AVX2 the descent into them has no branch on
+//! how many were hit (a sorting network in one register). The structure is
 //! immutable after the build and `Sync`: any number of threads may trace through one `Bvh`
 //! at once.
 //!
@@ -46,10 +47,10 @@ const HALF: usize = WIDTH / 2;
 /// Traversal stack kept on the call stack; trees that may need more (deeper than 10
 /// levels, which only degenerate inputs or many millions of triangles give) trace with a
 /// heap stack instead.
-const INLINE_STACK: usize = 70;
+const INLINE_STACK: usize = 71;
 /// The stack of trees up to 6 levels deep (most scenes, up to a few 100 k triangles), so
 /// that zeroing it costs each ray less than [`INLINE_STACK`].
-const SMALL_STACK: usize = 42;
+const SMALL_STACK: usize = 43;
 /// A traversal stack entry in 64 bits: the child index (low 32 bits), and the bits of the
 /// entry distance (high 32 bits) with their [`COUNT_BITS`] lowest mantissa bits replaced by
 /// the leaf count (0 for an inner node). Half the size of a `(u32, u32, f32)`, so the
@@ -141,12 +142,30 @@ impl Node {
 const SLAB_FAR_SCALE: f32 =
     1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
-/// The ray's test against the eight child boxes of a node.
+/// The ray's test against the eight child boxes of a node, and the descent into them.
 trait BoxTest: Copy {
-    /// Entry distances into the child boxes, and a bit mask of the children entered
-    /// within `[0, t_max]`. An empty box (min = +∞, max = −∞) is never entered: its near
-    /// plane distance is +∞ and its far one −∞ whatever the direction's sign.
-    fn hit(&self, node: &Node, t_max: f32) -> (u32, [f32; WIDTH]);
+    /// Tests the ray against the child boxes of `node` within `[0, t_max]`. When it enters
+    /// any, pushes all but the nearest onto `stack` (farthest first, so the nearer pop
+    /// first) and returns the nearest as `(child, count)`. The children are ordered by
+    /// [`child_key`], the same on every instruction set, so every compilation visits the
+    /// same leaves in the same order. An empty box (min = +∞, max = −∞) is never entered:
+    /// its near plane distance is +∞ and its far one −∞ whatever the direction's sign.
+    fn enter(
+        &self,
+        node: &Node,
+        t_max: f32,
+        stack: &mut [StackEntry],
+        sp: &mut usize,
+    ) -> Option<(u32, u32)>;
+}
+
+/// The order in which a ray visits the children it enters: the bits of the entry distance
+/// (≥ 0, so they order as the distances do) with the lowest three replaced by the slot, so
+/// that entry distances within 8 ulp of each other order by slot. One key per child (the
+/// slot breaks every tie), and one 32-bit integer, which AVX2 sorts eight at a time.
+#[inline(always)]
+fn child_key(near: f32, slot: usize) -> u32 {
+    (near.to_bits() & !(WIDTH as u32 - 1)) | slot as u32
 }
 
 /// Per-ray data of the slab test (Kay & Kajiya 1986, "Ray tracing complex scenes",
@@ -202,7 +221,9 @@ impl SlabRay {
     }
 }
 
-impl BoxTest for SlabRay {
+impl SlabRay {
+    /// Entry distances into the child boxes, and a bit mask of the children entered within
+    /// `[0, t_max]`.
     #[inline(always)]
     fn hit(&self, node: &Node, t_max: f32) -> (u32, [f32; WIDTH]) {
         let mut near = [0.0; WIDTH];
@@ -216,6 +237,20 @@ impl BoxTest for SlabRay {
         let (m1, n1) = self.half(node, 1, t_max);
         n1.write_to_slice(&mut near[HALF..]);
         (m0 | (m1 << HALF), near)
+    }
+}
+
+impl BoxTest for SlabRay {
+    #[inline(always)]
+    fn enter(
+        &self,
+        node: &Node,
+        t_max: f32,
+        stack: &mut [StackEntry],
+        sp: &mut usize,
+    ) -> Option<(u32, u32)> {
+        let (mask, near) = self.hit(node, t_max);
+        (mask != 0).then(|| descend(node, mask, &near, stack, sp))
     }
 }
 
@@ -259,10 +294,24 @@ impl Avx2SlabRay {
 
 #[cfg(target_arch = "x86_64")]
 impl BoxTest for Avx2SlabRay {
+    /// The slab test of all eight children in one set of 256-bit operations, and a descent
+    /// without branches on how many children the ray enters (a branch the CPU mispredicts
+    /// about every other node on incoherent rays): the children's [`child_key`]s are
+    /// sorted farthest first in one register by a bitonic network (Batcher 1968, "Sorting
+    /// networks and their applications", AFIPS SJCC; six compare-exchange steps of
+    /// eight lanes), all eight stack entries are stored at once and the stack pointer moves
+    /// past those of the entered children but the nearest, which a horizontal minimum finds
+    /// at the same time.
     #[inline(always)]
-    fn hit(&self, node: &Node, t_max: f32) -> (u32, [f32; WIDTH]) {
-        use core::arch::x86_64::{__m256, _CMP_LE_OQ};
-        let avx = self.v3.avx;
+    fn enter(
+        &self,
+        node: &Node,
+        t_max: f32,
+        stack: &mut [StackEntry],
+        sp: &mut usize,
+    ) -> Option<(u32, u32)> {
+        use core::arch::x86_64::{__m256, __m256i, _CMP_LE_OQ};
+        let (avx, avx2) = (self.v3.avx, self.v3.avx2);
         let slab = |a: usize| {
             let n = self.near[a];
             let t = |row: &[f32; WIDTH]| {
@@ -285,8 +334,73 @@ impl BoxTest for Avx2SlabRay {
             ),
             avx._mm256_set1_ps(t_max),
         );
-        let mask = avx._mm256_movemask_ps(avx._mm256_cmp_ps::<_CMP_LE_OQ>(near, far));
-        (mask as u32, pulp::cast(near))
+        let entered = avx._mm256_cmp_ps::<_CMP_LE_OQ>(near, far);
+        let mask = avx._mm256_movemask_ps(entered) as u32;
+        if mask == 0 {
+            return None;
+        }
+        let entered = avx._mm256_castps_si256(entered);
+        // child_key of every lane (near ≥ 0: the maximum with 0 above).
+        let key = avx2._mm256_or_si256(
+            avx2._mm256_and_si256(
+                avx._mm256_castps_si256(near),
+                avx._mm256_set1_epi32(!(WIDTH as i32 - 1)),
+            ),
+            avx._mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+        );
+        // The nearest entered child: the smallest key, the others at i32::MAX.
+        let mut least = avx2._mm256_blendv_epi8(avx._mm256_set1_epi32(i32::MAX), key, entered);
+        least = avx2._mm256_min_epi32(least, avx2._mm256_shuffle_epi32::<0b10_11_00_01>(least));
+        least = avx2._mm256_min_epi32(least, avx2._mm256_shuffle_epi32::<0b01_00_11_10>(least));
+        least = avx2._mm256_min_epi32(least, avx2._mm256_permute2x128_si256::<0x01>(least, least));
+        let nearest = (avx2._mm256_cvtsi256_si32(least) as usize) & (WIDTH - 1);
+        // All keys farthest first, the children not entered last (−1, below every key).
+        let mut sorted = avx2._mm256_or_si256(
+            key,
+            avx2._mm256_xor_si256(entered, avx._mm256_set1_epi32(-1)),
+        );
+        // One compare-exchange step: each lane meets its partner's key, and the lanes set
+        // in `$larger` keep the larger of the two.
+        macro_rules! exchange {
+            ($v:expr, $partner:expr, $larger:literal) => {{
+                let p = $partner;
+                avx2._mm256_blend_epi32::<$larger>(
+                    avx2._mm256_min_epi32($v, p),
+                    avx2._mm256_max_epi32($v, p),
+                )
+            }};
+        }
+        let pairs = |v: __m256i| avx2._mm256_shuffle_epi32::<0b10_11_00_01>(v);
+        let quads = |v: __m256i| avx2._mm256_shuffle_epi32::<0b01_00_11_10>(v);
+        let halves = |v: __m256i| avx2._mm256_permute2x128_si256::<0x01>(v, v);
+        // Runs of 2 alternately descending and ascending, then of 4, then all descending.
+        sorted = exchange!(sorted, pairs(sorted), 0b1001_1001);
+        sorted = exchange!(sorted, quads(sorted), 0b1100_0011);
+        sorted = exchange!(sorted, pairs(sorted), 0b1010_0101);
+        sorted = exchange!(sorted, halves(sorted), 0b0000_1111);
+        sorted = exchange!(sorted, quads(sorted), 0b0011_0011);
+        sorted = exchange!(sorted, pairs(sorted), 0b0101_0101);
+        // The stack entries of the sorted children (StackEntry's layout: the child in the
+        // low half, the distance bits with the leaf count in their lowest four in the high).
+        let slots = avx2._mm256_and_si256(sorted, avx._mm256_set1_epi32(WIDTH as i32 - 1));
+        let child = avx2._mm256_permutevar8x32_epi32(pulp::cast(node.child), slots);
+        let count = avx2._mm256_permutevar8x32_epi32(pulp::cast(node.count), slots);
+        let high = avx2._mm256_or_si256(
+            avx2._mm256_and_si256(sorted, avx._mm256_set1_epi32(!(COUNT_MASK as i32))),
+            count,
+        );
+        let low_pairs = avx2._mm256_unpacklo_epi32(child, high);
+        let high_pairs = avx2._mm256_unpackhi_epi32(child, high);
+        let first: [u64; 4] =
+            pulp::cast(avx2._mm256_permute2x128_si256::<0x20>(low_pairs, high_pairs));
+        let last: [u64; 4] =
+            pulp::cast(avx2._mm256_permute2x128_si256::<0x31>(low_pairs, high_pairs));
+        let entries = &mut stack[*sp..*sp + WIDTH];
+        for (entry, bits) in entries.iter_mut().zip(first.into_iter().chain(last)) {
+            *entry = StackEntry(bits);
+        }
+        *sp += mask.count_ones() as usize - 1;
+        Some((node.child[nearest], node.count[nearest]))
     }
 }
 
@@ -322,7 +436,9 @@ pub struct Bvh {
     nodes: Vec<Node>,
     order: Vec<u32>,
     bounds: Aabb,
-    /// Most traversal stack entries a ray can need: `WIDTH − 1` per inner level.
+    /// Most traversal stack entries a ray can need: `WIDTH − 1` per inner level, and one
+    /// more, as the AVX2 descent stores the entries of all `WIDTH` children at once
+    /// ([`Avx2SlabRay::enter`]).
     stack_size: usize,
     /// The instruction set the box tests run with.
     isa: Isa,
@@ -344,7 +460,7 @@ impl Bvh {
             stack_size: 0,
             isa: Isa::detect(),
         };
-        bvh.stack_size = bvh.depth() * (WIDTH - 1);
+        bvh.stack_size = bvh.depth() * (WIDTH - 1) + 1;
         bvh
     }
 
@@ -470,9 +586,8 @@ impl Bvh {
                 }
             } else {
                 let node = &self.nodes[item.0 as usize];
-                let (mask, near) = slab.hit(node, t_max);
-                if mask != 0 {
-                    item = descend::<ANY_HIT>(node, mask, &near, stack, &mut sp);
+                if let Some(next) = slab.enter(node, t_max, stack, &mut sp) {
+                    item = next;
                     continue;
                 }
             }
@@ -560,18 +675,9 @@ impl Bvh {
                     }
                 } else {
                     let node = &self.nodes[index as usize];
-                    let (mask, near) = slabs[i].hit(node, t_max[i]);
-                    if mask != 0 {
-                        Some(descend::<ANY_HIT>(
-                            node,
-                            mask,
-                            &near,
-                            &mut stacks[i],
-                            &mut sp[i],
-                        ))
-                    } else {
-                        pop(&stacks[i], &mut sp[i], t_max[i])
-                    }
+                    slabs[i]
+                        .enter(node, t_max[i], &mut stacks[i], &mut sp[i])
+                        .or_else(|| pop(&stacks[i], &mut sp[i], t_max[i]))
                 };
                 match next {
                     Some(next) => {
@@ -601,10 +707,9 @@ impl Bvh {
 const PACKET: usize = crate::PACKET_SIZE;
 
 /// The next item after a node whose children in `mask` (≠ 0) the ray enters at distances
-/// `near`: the nearest, with the others pushed farthest first (without `ANY_HIT`), or
-/// pushed unsorted after the nearest (with it, any hit will do).
+/// `near`: the nearest by [`child_key`], with the others pushed farthest first.
 #[inline(always)]
-fn descend<const ANY_HIT: bool>(
+fn descend(
     node: &Node,
     mask: u32,
     near: &[f32; WIDTH],
@@ -612,60 +717,33 @@ fn descend<const ANY_HIT: bool>(
     sp: &mut usize,
 ) -> (u32, u32) {
     let a = mask.trailing_zeros() as usize;
-    let rest = mask & (mask - 1);
-    if rest == 0 {
+    if mask & (mask - 1) == 0 {
         return (node.child[a], node.count[a]);
     }
-    if rest & (rest - 1) == 0 {
-        // Two children entered: push the farther.
-        let b = rest.trailing_zeros() as usize;
-        let (a, b) = if near[a] <= near[b] { (a, b) } else { (b, a) };
-        stack[*sp] = StackEntry::new(node.child[b], node.count[b], near[b]);
-        *sp += 1;
-        return (node.child[a], node.count[a]);
-    }
-    if ANY_HIT {
-        // Any hit will do: no order to keep, so no sort. Go to the nearest (the likeliest
-        // to hold a hit), push the rest.
-        let mut first = a;
-        let mut m = rest;
-        while m != 0 {
-            let k = m.trailing_zeros() as usize;
-            m &= m - 1;
-            if near[k] < near[first] {
-                first = k;
-            }
-        }
-        let mut m = mask & !(1 << first);
-        while m != 0 {
-            let k = m.trailing_zeros() as usize;
-            m &= m - 1;
-            stack[*sp] = StackEntry::new(node.child[k], node.count[k], near[k]);
-            *sp += 1;
-        }
-        return (node.child[first], node.count[first]);
-    }
-    // Three to eight: sort them by entry distance (insertion sort), push all but the
-    // nearest, farthest first.
-    let mut hits = [(0.0f32, 0usize); WIDTH];
+    // Two to eight: sort their keys (insertion sort), push all but the nearest, farthest
+    // first.
+    let mut keys = [0u32; WIDTH];
     let mut n = 0;
     let mut m = mask;
     while m != 0 {
         let k = m.trailing_zeros() as usize;
         m &= m - 1;
+        let key = child_key(near[k], k);
         let mut j = n;
-        while j > 0 && hits[j - 1].0 > near[k] {
-            hits[j] = hits[j - 1];
+        while j > 0 && keys[j - 1] > key {
+            keys[j] = keys[j - 1];
             j -= 1;
         }
-        hits[j] = (near[k], k);
+        keys[j] = key;
         n += 1;
     }
-    for &(t, k) in hits[1..n].iter().rev() {
-        stack[*sp] = StackEntry::new(node.child[k], node.count[k], t);
+    let slot = |key: u32| key as usize & (WIDTH - 1);
+    for &key in keys[1..n].iter().rev() {
+        let k = slot(key);
+        stack[*sp] = StackEntry::new(node.child[k], node.count[k], near[k]);
         *sp += 1;
     }
-    let k = hits[0].1;
+    let k = slot(keys[0]);
     (node.child[k], node.count[k])
 }
 
@@ -915,6 +993,83 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn descents_push_the_entered_children_farthest_first() {
+        // At every node of a tree of overlapping random boxes, for random rays and cut-offs:
+        // the baseline descent and the AVX2 one (branch-free, sorting network) return the
+        // nearest entered child by key and push the others farthest first, the same
+        // entries on both; entries below the stack pointer stay as they were.
+        let mut rng = Rng(41);
+        let boxes: Vec<Aabb> = (0..600)
+            .map(|_| {
+                let c = 2.0 * rng.signed();
+                let h = Vec3A::new(rng.f32(), rng.f32(), rng.f32()) * 0.4 + 0.01;
+                Aabb {
+                    min: c - h,
+                    max: c + h,
+                }
+            })
+            .collect();
+        let bvh = Bvh::build(&boxes, 1);
+        let below = StackEntry(0x1234_5678_9abc_def0);
+        let mut entered_many = 0;
+        for i in 0..400 {
+            let origin = 3.0 * rng.signed();
+            let ray = Ray::infinite(origin, 0.5 * rng.signed() - origin);
+            let t_max = if i % 3 == 0 {
+                5.0 * rng.f32()
+            } else {
+                f32::INFINITY
+            };
+            let baseline = SlabRay::new(&ray);
+            for node in &bvh.nodes {
+                let (mask, near) = baseline.hit(node, t_max);
+                // The reference: entered children by key.
+                let mut keys: Vec<u32> = (0..WIDTH)
+                    .filter(|&k| mask & (1 << k) != 0)
+                    .map(|k| child_key(near[k], k))
+                    .collect();
+                keys.sort_unstable();
+                let slot = |key: u32| key as usize & (WIDTH - 1);
+                let expect_next = keys
+                    .first()
+                    .map(|&k| (node.child[slot(k)], node.count[slot(k)]));
+                let expect_pushed: Vec<(u32, u32)> = keys
+                    .iter()
+                    .skip(1)
+                    .rev()
+                    .map(|&k| (node.child[slot(k)], node.count[slot(k)]))
+                    .collect();
+                entered_many += usize::from(keys.len() > 2);
+                let mut results = Vec::new();
+                let mut check = |next: Option<(u32, u32)>, stack: &[StackEntry], sp: usize| {
+                    assert_eq!(next, expect_next);
+                    assert!(stack[..3].iter().all(|e| e.0 == below.0));
+                    let pushed: Vec<(u32, u32)> = stack[3..sp].iter().map(|e| e.item()).collect();
+                    if next.is_some() {
+                        assert_eq!(pushed, expect_pushed);
+                    }
+                    results.push(stack[3..sp].iter().map(|e| e.0).collect::<Vec<_>>());
+                };
+                let mut stack = [below; 3 + WIDTH];
+                let mut sp = 3;
+                let next = baseline.enter(node, t_max, &mut stack, &mut sp);
+                check(next, &stack, sp);
+                #[cfg(target_arch = "x86_64")]
+                if let Isa::Avx2(v3) = Isa::detect() {
+                    let mut stack = [below; 3 + WIDTH];
+                    let mut sp = 3;
+                    let next = Avx2SlabRay::new(&ray, v3).enter(node, t_max, &mut stack, &mut sp);
+                    check(next, &stack, sp);
+                }
+                // The very same entries, distances included.
+                assert!(results.windows(2).all(|w| w[0] == w[1]));
+            }
+        }
+        // Many nodes have several entered children to order.
+        assert!(entered_many > 1000, "{entered_many}");
     }
 
     /// SplitMix64 (Steele, Lea & Flood 2014, OOPSLA), uniform in [0, 1).

@@ -72,27 +72,25 @@ pub(crate) struct PacketHit {
 
 /// The watertight test's per-ray frame (paper Listing 1): the axis permutation
 /// `[kx, ky, kz]`, with `kz` the axis where the direction is largest in magnitude, and the
-/// shear constants `[Sx, Sy, Sz]`.
+/// shear constants `[Sx, Sy, Sz]`. Chosen by arithmetic on comparisons, not by branches:
+/// on incoherent rays the choice is as random as the directions, and a branch on it was
+/// mispredicted about every other ray.
 #[inline]
 pub(crate) fn shear(d: Vec3A) -> ([usize; 3], [f32; 3]) {
     let a = d.abs();
-    let kz = if a.x > a.y {
-        if a.x > a.z {
-            0
-        } else {
-            2
-        }
-    } else if a.y > a.z {
-        1
-    } else {
-        2
-    };
-    let mut kx = (kz + 1) % 3;
-    let mut ky = (kx + 1) % 3;
-    // Swap to preserve the winding (and so the sign of the edge functions).
-    if d[kz] < 0.0 {
-        std::mem::swap(&mut kx, &mut ky);
-    }
+    // kz = 0 when |dx| is largest (> |dy| and > |dz|), 1 when |dy| is (≥ |dx|, > |dz|),
+    // 2 otherwise: the paper's choice, ties included.
+    let x_largest = usize::from(a.x > a.y) & usize::from(a.x > a.z);
+    let y_largest = (1 - usize::from(a.x > a.y)) & usize::from(a.y > a.z);
+    let kz = 2 - 2 * x_largest - y_largest;
+    // kx, ky follow kz cyclically, swapped where d[kz] < 0 to preserve the winding (and so
+    // the sign of the edge functions).
+    const NEXT: [[usize; 3]; 2] = [[1, 2, 0], [2, 0, 1]];
+    // An array, indexed by address: `Vec3A`'s index is a match, compiled to branches.
+    let d = d.to_array();
+    let flip = usize::from(d[kz] < 0.0);
+    let kx = NEXT[flip][kz];
+    let ky = NEXT[1 - flip][kz];
     let sz = 1.0 / d[kz];
     ([kx, ky, kz], [d[kx] * sz, d[ky] * sz, sz])
 }
@@ -214,6 +212,49 @@ pub(crate) fn edges_in_double<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shear_frame_is_the_papers() {
+        // The branch-free choice of the frame against Listing 1's nested branches, on
+        // directions with every sign and with ties between the largest components.
+        let reference = |d: Vec3A| {
+            let a = d.abs();
+            let kz = if a.x > a.y {
+                if a.x > a.z {
+                    0
+                } else {
+                    2
+                }
+            } else if a.y > a.z {
+                1
+            } else {
+                2
+            };
+            let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
+            if d[kz] < 0.0 {
+                std::mem::swap(&mut kx, &mut ky);
+            }
+            [kx, ky, kz]
+        };
+        let values = [-2.0f32, -1.0, -0.5, -0.0, 0.0, 0.5, 1.0, 2.0];
+        let mut tested = 0;
+        for &x in &values {
+            for &y in &values {
+                for &z in &values {
+                    let d = Vec3A::new(x, y, z);
+                    if d.abs().max_element() == 0.0 {
+                        continue;
+                    }
+                    let (k, s) = shear(d);
+                    assert_eq!(k, reference(d), "{d}");
+                    assert_eq!(s[2], 1.0 / d[k[2]], "{d}");
+                    assert_eq!([s[0], s[1]], [d[k[0]] * s[2], d[k[1]] * s[2]], "{d}");
+                    tested += 1;
+                }
+            }
+        }
+        assert_eq!(tested, 8 * 8 * 8 - 8);
+    }
 
     /// The single-triangle test: the triangle alone in lane 0 of a packet.
     fn hit1(ray: &Ray, p0: Vec3A, p1: Vec3A, p2: Vec3A, t_max: f32) -> Option<(f32, f32, f32)> {

@@ -9,7 +9,8 @@ machine load:
                       "ok N HITS": the ray count and how many ray_test finds blocked
   time KIND           one timed pass over the last loaded rays; KIND is nearest
                       (scene.ray_intersect_preliminary: t and primitive, Embree's
-                      rtcIntersect) or any (scene.ray_test, rtcOccluded); replies the
+                      rtcIntersect), surface (scene.ray_intersect with the position,
+                      normals and uv evaluated) or any (scene.ray_test, rtcOccluded); replies the
                       seconds (the first call of a kind also traces and compiles its kernel,
                       so the benchmark does one untimed call first)
   quit
@@ -70,6 +71,13 @@ def main():
                 def run():
                     pi = scene.ray_intersect_preliminary(ray)
                     dr.eval(pi.t, pi.prim_index)
+            elif cmd[1] == "surface":
+                # What heliodon's Hit holds: distance, point, geometric and shading normal,
+                # uv and the primitive (Dr.Jit computes only what is evaluated).
+                flags = mi.RayFlags.Minimal | mi.RayFlags.UV | mi.RayFlags.ShadingFrame
+                def run():
+                    si = scene.ray_intersect(ray, ray_flags=flags, coherent=False)
+                    dr.eval(si.t, si.p, si.n, si.sh_frame.n, si.uv, si.prim_index)
             else:
                 def run():
                     dr.eval(scene.ray_test(ray))

@@ -6,7 +6,7 @@
 //! random rays (2²⁰, from random points on the bounding sphere to random points inside
 //! it), nearest hit and any hit, on the rayon pool's threads (`RAYON_NUM_THREADS`; 2 on the
 //! project's machine) and on one; on the pool's threads also in packets of eight consecutive
-//! rays (`SceneGeometry::intersect_packet` / `occluded_packet`), as Mitsuba hands Embree its
+//! rays (`SceneGeometry::intersect_packet_preliminary`, `intersect_packet`, `occluded_packet`), as Mitsuba hands Embree its
 //! rays (`rtcIntersect8` on AVX2).
 //!
 //! The peer: when a Python with Mitsuba 3 is found (`MITSUBA_PYTHON`, else the venv
@@ -14,11 +14,13 @@
 //! bench/mitsuba/rays_peer.py, hands it the very same rays (written to a temporary file)
 //! and times the two alternately: per ray kind one untimed pass each (Dr.Jit compiles its
 //! kernel), then [`ROUNDS`] rounds of heliodon's two passes and one Mitsuba pass; the table
-//! shows the medians and their ratio, and the load average before and after. Mitsuba's
-//! nearest hit is `ray_intersect_preliminary` (Embree's t and primitive), heliodon's
-//! `SceneGeometry::intersect` (which also fills in the hit point, normals and uv); any hit
-//! is `ray_test` against `SceneGeometry::occluded`. Other invocations (e.g. `cargo test
-//! --benches`) return at once without timing.
+//! shows the medians and their ratio, and the load average before and after. Three queries,
+//! each against its like: nearest hit is Mitsuba's `ray_intersect_preliminary` (Embree's t
+//! and primitive) against `SceneGeometry::intersect_preliminary` (t, primitive and
+//! barycentrics); nearest hit with surface is Mitsuba's `ray_intersect` with the position,
+//! normals and uv evaluated against `SceneGeometry::intersect` (hit point and its error
+//! bound, normals, uv); any hit is `ray_test` against `SceneGeometry::occluded`. Other
+//! invocations (e.g. `cargo test --benches`) return at once without timing.
 //!
 //! On a loaded machine the timings move by ±30 % from run to run. For comparing two builds
 //! of the ray core, `HELIODON_RAYS_CALLGRIND=1` instead traces 65 536 rays of each set once
@@ -190,6 +192,7 @@ impl Peer {
     fn time(&mut self, kind: Kind) -> Option<f64> {
         let what = match kind {
             Kind::Nearest => "nearest",
+            Kind::Surface => "surface",
             Kind::Any => "any",
         };
         self.ask(&format!("time {what}"))?.parse().ok()
@@ -206,16 +209,21 @@ impl Drop for Peer {
 
 #[derive(Clone, Copy, PartialEq)]
 enum Kind {
+    /// The nearest hit's distance and primitive.
     Nearest,
+    /// The nearest hit with its surface (point, normals, uv).
+    Surface,
+    /// Whether anything is hit.
     Any,
 }
 
 /// How the heliodon passes hand rays to the core.
 #[derive(Clone, Copy, PartialEq)]
 enum Batch {
-    /// One ray a call: `intersect` / `occluded`.
+    /// One ray a call: `intersect_preliminary` / `intersect` / `occluded`.
     Single,
-    /// Eight consecutive rays a call: `intersect_packet` / `occluded_packet`.
+    /// Eight consecutive rays a call: `intersect_packet_preliminary` / `intersect_packet` /
+    /// `occluded_packet`.
     Packets,
 }
 
@@ -232,7 +240,8 @@ fn heliodon_pass(
             Batch::Single => chunk
                 .iter()
                 .filter(|r| match kind {
-                    Kind::Nearest => scene.intersect(r).is_some(),
+                    Kind::Nearest => scene.intersect_preliminary(r).is_some(),
+                    Kind::Surface => scene.intersect(r).is_some(),
                     Kind::Any => scene.occluded(r),
                 })
                 .count(),
@@ -241,7 +250,12 @@ fn heliodon_pass(
                 .map(|p| {
                     let p: &[Ray; PACKET_SIZE] = p.try_into().expect("whole packets");
                     match kind {
-                        Kind::Nearest => scene.intersect_packet(p).iter().flatten().count(),
+                        Kind::Nearest => scene
+                            .intersect_packet_preliminary(p)
+                            .iter()
+                            .flatten()
+                            .count(),
+                        Kind::Surface => scene.intersect_packet(p).iter().flatten().count(),
                         Kind::Any => scene.occluded_packet(p).iter().filter(|&&b| b).count(),
                     }
                 })
@@ -359,7 +373,7 @@ fn bench_mesh(name: &str, m: TriangleMesh, peer: &mut Option<Peer>, dir: &Path) 
                 *peer = None;
             }
         }
-        for kind in [Kind::Nearest, Kind::Any] {
+        for kind in [Kind::Nearest, Kind::Surface, Kind::Any] {
             // Untimed passes: caches, rayon's threads, Dr.Jit's kernel compilation.
             let (hits, _) = heliodon_pass(&scene, rays, kind, Batch::Single, true);
             let (packet_hits, _) = heliodon_pass(&scene, rays, kind, Batch::Packets, true);
@@ -400,6 +414,7 @@ fn bench_mesh(name: &str, m: TriangleMesh, peer: &mut Option<Peer>, dir: &Path) 
             let pct = |h: usize| format!("{:.2}", 100.0 * h as f64 / rays.len() as f64);
             let what = match kind {
                 Kind::Nearest => "nearest hit",
+                Kind::Surface => "nearest hit with surface",
                 Kind::Any => "any hit",
             };
             println!(

@@ -47,7 +47,10 @@ use glam::{Vec2, Vec3, Vec3A};
 
 pub use bvh::{Bvh, Isa};
 use geometry::triangle::{PacketHit, TrianglePacket, WatertightRay, LANES};
-pub use geometry::{Aabb, GeometryError, Hit, Plane, Ray, Sphere, Transform, TriangleMesh};
+use geometry::HitPrimitive;
+pub use geometry::{
+    Aabb, GeometryError, Hit, Plane, PreliminaryHit, Ray, Sphere, Transform, TriangleMesh,
+};
 
 /// Rays traced together by [`SceneGeometry::intersect_packet`] and
 /// [`SceneGeometry::occluded_packet`]: eight, one per lane of a 256-bit AVX register.
@@ -243,20 +246,32 @@ impl SceneGeometry {
     }
 
     /// The nearest hit in `(0, ray.t_max)`, if any. Invalid rays (NaN, zero direction) hit
-    /// nothing.
+    /// nothing. [`SceneGeometry::intersect_preliminary`] and then
+    /// [`SceneGeometry::surface`].
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        self.intersect_preliminary(ray)
+            .and_then(|hit| self.surface(ray, &hit))
+    }
+
+    /// The distance to the nearest hit in `(0, ray.t_max)` and what it hit, if any, without
+    /// the hit's surface ([`PreliminaryHit`]). Invalid rays hit nothing.
+    pub fn intersect_preliminary(&self, ray: &Ray) -> Option<PreliminaryHit> {
         if !ray.is_valid() {
             return None;
         }
         let mut best: Option<(usize, f32, f32)> = None;
         let t_tri = self.trace_triangles::<false>(ray, |k, h| best = Some((k, h.b1, h.b2)));
-        self.nearest_hit(ray, t_tri.zip(best).map(|(t, (k, b1, b2))| (k, t, b1, b2)))
+        self.nearest(ray, t_tri.zip(best).map(|(t, (k, b1, b2))| (k, t, b1, b2)))
     }
 
-    /// The hit of `ray` given its nearest triangle hit `(slot, t, b1, b2)`: a sphere's
-    /// when one is nearer.
+    /// The preliminary hit of `ray` given its nearest triangle hit `(slot, t, b1, b2)`: a
+    /// sphere's when one is nearer.
     #[inline(always)]
-    fn nearest_hit(&self, ray: &Ray, triangle: Option<(usize, f32, f32, f32)>) -> Option<Hit> {
+    fn nearest(
+        &self,
+        ray: &Ray,
+        triangle: Option<(usize, f32, f32, f32)>,
+    ) -> Option<PreliminaryHit> {
         let mut sphere_ray = *ray;
         if let Some((_, t, _, _)) = triangle {
             sphere_ray.t_max = t;
@@ -275,25 +290,55 @@ impl SceneGeometry {
                 found
             });
         if let Some((k, t)) = best_sphere {
-            let (s, shape) = self.spheres[k];
-            let point = ray.at(t);
-            let n = s.normal_at(point);
-            return Some(Hit {
+            return Some(PreliminaryHit {
                 t,
-                point,
-                point_error: gamma(5) * point.abs().max_element(),
-                geometric_normal: n,
-                shading_normal: n,
-                uv: s.uv_at(point),
-                primitive: 0,
-                shape,
+                primitive: HitPrimitive::Sphere { index: k as u32 },
             });
         }
         let (k, t, b1, b2) = triangle?;
-        Some(self.triangle_hit(k, t, b1, b2))
+        Some(PreliminaryHit {
+            t,
+            primitive: HitPrimitive::Triangle {
+                slot: k as u32,
+                b1,
+                b2,
+            },
+        })
+    }
+
+    /// The surface at a hit of `ray` found in this scene: point, error bound, normals, uv
+    /// and ids. A hit found in another scene names that scene's primitive: it gives a
+    /// wrong surface, or `None` where this scene has no such primitive (never a panic).
+    pub fn surface(&self, ray: &Ray, hit: &PreliminaryHit) -> Option<Hit> {
+        let t = hit.t;
+        match hit.primitive {
+            HitPrimitive::Sphere { index } => {
+                let &(s, shape) = self.spheres.get(index as usize)?;
+                let point = ray.at(t);
+                let n = s.normal_at(point);
+                Some(Hit {
+                    t,
+                    point,
+                    point_error: gamma(5) * point.abs().max_element(),
+                    geometric_normal: n,
+                    shading_normal: n,
+                    uv: s.uv_at(point),
+                    primitive: 0,
+                    shape,
+                })
+            }
+            HitPrimitive::Triangle { slot, b1, b2 } => self.triangle_hit(slot as usize, t, b1, b2),
+        }
     }
 
     /// [`SceneGeometry::intersect`] of eight rays at once: the same hits, bit for bit.
+    pub fn intersect_packet(&self, rays: &[Ray; PACKET_SIZE]) -> [Option<Hit>; PACKET_SIZE] {
+        let hits = self.intersect_packet_preliminary(rays);
+        std::array::from_fn(|i| hits[i].and_then(|h| self.surface(&rays[i], &h)))
+    }
+
+    /// [`SceneGeometry::intersect_preliminary`] of eight rays at once: the same hits, bit
+    /// for bit.
     ///
     /// Where the CPU has AVX2 ([`Isa`]), rays whose directions share their signs and
     /// dominant axis (a camera's neighbouring pixels, rays towards one light) are traced as
@@ -301,7 +346,10 @@ impl SceneGeometry {
     /// when they visit much the same nodes. Other rays, on a scene of more than 1 MiB of
     /// nodes and triangles, are traced interleaved (each takes a step in turn, and their
     /// waits for memory overlap); otherwise, and without AVX2, one by one.
-    pub fn intersect_packet(&self, rays: &[Ray; PACKET_SIZE]) -> [Option<Hit>; PACKET_SIZE] {
+    pub fn intersect_packet_preliminary(
+        &self,
+        rays: &[Ray; PACKET_SIZE],
+    ) -> [Option<PreliminaryHit>; PACKET_SIZE] {
         #[cfg(target_arch = "x86_64")]
         if let Isa::Avx2(v3) = self.triangle_bvh.isa() {
             let mut hits = [None; PACKET_SIZE];
@@ -323,7 +371,7 @@ impl SceneGeometry {
                 return hits;
             }
         }
-        rays.each_ref().map(|r| self.intersect(r))
+        rays.each_ref().map(|r| self.intersect_preliminary(r))
     }
 
     /// [`SceneGeometry::occluded`] of eight rays at once, traced as one packet when they
@@ -430,9 +478,10 @@ impl SceneGeometry {
         }
     }
 
-    fn triangle_hit(&self, k: usize, t: f32, b1: f32, b2: f32) -> Hit {
-        let [p0, p1, p2] = self.packets[k / LANES].vertices(k % LANES);
-        let id = self.triangle_ids[k];
+    /// The surface at a hit of triangle slot `k`; `None` when the scene has no such slot.
+    fn triangle_hit(&self, k: usize, t: f32, b1: f32, b2: f32) -> Option<Hit> {
+        let [p0, p1, p2] = self.packets.get(k / LANES)?.vertices(k % LANES);
+        let id = self.triangle_ids.get(k)?;
         let b0 = 1.0 - b1 - b2;
         let point = b0 * p0 + b1 * p1 + b2 * p2;
         let point_error =
@@ -440,7 +489,7 @@ impl SceneGeometry {
         let ng = (p1 - p0).cross(p2 - p0).normalize_or(Vec3A::Y);
         let [n0, n1, n2] = id.normals.map(Vec3A::from);
         let shading_normal = (b0 * n0 + b1 * n1 + b2 * n2).normalize_or(ng);
-        Hit {
+        Some(Hit {
             t,
             point,
             point_error,
@@ -449,7 +498,7 @@ impl SceneGeometry {
             uv: Vec2::new(b1, b2),
             primitive: id.primitive,
             shape: id.shape,
-        }
+        })
     }
 
     /// Whether anything blocks the ray in `(0, ray.t_max)` (any hit, stops at the first).
@@ -513,6 +562,39 @@ mod tests {
 
     use super::*;
     use crate::mesh_io::{load_mesh, MeshLimits};
+
+    #[test]
+    fn preliminary_hits_complete_in_their_scene_only() {
+        // A hit completes to `intersect`'s in its own scene; in a scene without its
+        // primitive (a sphere's or a triangle's from a larger scene) it gives None, and
+        // never a panic.
+        let sphere = Sphere::new(Vec3A::new(0.0, 0.0, -3.0), 1.0).expect("valid sphere");
+        let big = TriangleMesh::new(
+            vec![
+                Vec3A::new(-5.0, -5.0, -6.0),
+                Vec3A::new(5.0, -5.0, -6.0),
+                Vec3A::new(0.0, 5.0, -6.0),
+            ],
+            None,
+            None,
+            vec![[0, 1, 2]],
+        )
+        .expect("valid mesh");
+        let with_sphere =
+            SceneGeometry::new(vec![Shape::Mesh(big.clone()), Shape::Sphere(sphere)]).unwrap();
+        let empty = SceneGeometry::new(Vec::new()).unwrap();
+        let to_sphere = Ray::infinite(Vec3A::ZERO, -Vec3A::Z);
+        let to_triangle = Ray::infinite(Vec3A::new(3.0, -3.0, 0.0), -Vec3A::Z);
+        for ray in [to_sphere, to_triangle] {
+            let p = with_sphere.intersect_preliminary(&ray).expect("hits");
+            assert_eq!(with_sphere.surface(&ray, &p), with_sphere.intersect(&ray));
+            assert_eq!(empty.surface(&ray, &p), None);
+        }
+        assert_eq!(
+            with_sphere.intersect_preliminary(&to_sphere).unwrap().t,
+            2.0
+        );
+    }
 
     /// SplitMix64 (Steele, Lea & Flood 2014, "Fast splittable pseudorandom number
     /// generators", OOPSLA), for reproducible test rays.

@@ -1279,6 +1279,14 @@ mod tests {
                 let single = rays.each_ref().map(|r| scene.intersect(r));
                 assert_eq!(scene.intersect_packet(rays), single, "{rays:?}");
                 assert_eq!(interleaved.intersect_packet(rays), single, "{rays:?}");
+                // Preliminary hits: the same as one by one, and each completes to its hit.
+                let preliminary = rays.each_ref().map(|r| scene.intersect_preliminary(r));
+                assert_eq!(scene.intersect_packet_preliminary(rays), preliminary);
+                assert_eq!(interleaved.intersect_packet_preliminary(rays), preliminary);
+                for i in 0..crate::PACKET_SIZE {
+                    let completed = preliminary[i].and_then(|p| scene.surface(&rays[i], &p));
+                    assert_eq!(completed, single[i], "{:?}", rays[i]);
+                }
                 let blocked = rays.each_ref().map(|r| scene.occluded(r));
                 assert_eq!(scene.occluded_packet(rays), blocked, "{rays:?}");
                 assert_eq!(interleaved.occluded_packet(rays), blocked, "{rays:?}");

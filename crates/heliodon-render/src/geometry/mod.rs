@@ -18,7 +18,8 @@ pub(crate) mod triangle;
 pub use aabb::Aabb;
 pub use mesh::TriangleMesh;
 pub use plane::Plane;
-pub use ray::{Hit, Ray};
+pub(crate) use ray::HitPrimitive;
+pub use ray::{Hit, PreliminaryHit, Ray};
 pub use sphere::Sphere;
 pub use transform::Transform;
 

@@ -46,6 +46,29 @@ impl Ray {
     }
 }
 
+/// The nearest intersection of a ray with the scene before its surface is worked out: the
+/// distance and what was hit, what Embree's `rtcIntersect` and Mitsuba 3's
+/// `ray_intersect_preliminary` give. [`crate::SceneGeometry::surface`] completes it to a
+/// [`Hit`] (point, error bound, normals, uv, ids); a caller that needs only the distance
+/// (a depth or distance query) saves that work, two square roots and a lookup per hit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreliminaryHit {
+    /// Ray parameter of the hit, in units of `|ray.dir|`.
+    pub t: f32,
+    /// What was hit, in the scene's own numbering.
+    pub(crate) primitive: HitPrimitive,
+}
+
+/// The primitive of a [`PreliminaryHit`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum HitPrimitive {
+    /// A triangle: its slot in the scene's triangle packets and the barycentrics `b1`, `b2`
+    /// of its vertices 1 and 2.
+    Triangle { slot: u32, b1: f32, b2: f32 },
+    /// A sphere: its position in the scene's spheres.
+    Sphere { index: u32 },
+}
+
 /// The nearest intersection of a ray with the scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hit {

@@ -39,10 +39,10 @@ impl Ray {
     /// Whether the ray can hit anything: finite origin and direction, non-zero direction,
     /// `t_max > 0` (NaN `t_max` is refused).
     pub fn is_valid(&self) -> bool {
-        self.origin.is_finite()
-            && self.dir.is_finite()
-            && self.dir != Vec3A::ZERO
-            && self.t_max > 0.0
+        // o·0 + d·0 is 0 in every lane exactly when both are finite (∞·0 and NaN give
+        // NaN): one vector test for the six components, on every ray traced.
+        let finite = (self.origin * 0.0 + self.dir * 0.0).cmpeq(Vec3A::ZERO).all();
+        finite && self.dir.cmpne(Vec3A::ZERO).any() && self.t_max > 0.0
     }
 }
 
@@ -105,5 +105,36 @@ impl Hit {
     /// The three barycentrics `(b0, b1, b2)` of a triangle hit.
     pub fn barycentrics(&self) -> [f32; 3] {
         [1.0 - self.uv.x - self.uv.y, self.uv.x, self.uv.y]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn validity_is_finite_nonzero_and_positive_reach() {
+        // Every component of origin and direction taken in turn to ∞, −∞ and NaN, and
+        // the reach to 0, −1, NaN: each is invalid; the same ray without them is valid,
+        // also with a direction of one non-zero component and tiny or huge values.
+        let ok = Ray::new(Vec3A::new(1.0, -2.0, 3.0), Vec3A::new(0.0, 0.0, -1e-30), 5.0);
+        assert!(ok.is_valid());
+        assert!(Ray::infinite(Vec3A::splat(f32::MAX), Vec3A::splat(f32::MIN)).is_valid());
+        for bad in [f32::INFINITY, f32::NEG_INFINITY, f32::NAN] {
+            for axis in 0..3 {
+                let mut r = ok;
+                r.origin[axis] = bad;
+                assert!(!r.is_valid(), "{r:?}");
+                let mut r = ok;
+                r.dir[axis] = bad;
+                assert!(!r.is_valid(), "{r:?}");
+            }
+        }
+        assert!(!Ray::infinite(ok.origin, Vec3A::ZERO).is_valid());
+        assert!(!Ray::infinite(ok.origin, Vec3A::new(-0.0, 0.0, -0.0)).is_valid());
+        for reach in [0.0, -1.0, f32::NAN] {
+            assert!(!Ray::new(ok.origin, ok.dir, reach).is_valid());
+        }
+        assert!(Ray::new(ok.origin, ok.dir, f32::INFINITY).is_valid());
     }
 }

@@ -142,6 +142,16 @@ impl Node {
 const SLAB_FAR_SCALE: f32 =
     1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
+/// The reciprocal direction the far planes are measured with: [`safe_inv_dir`] scaled by
+/// [`SLAB_FAR_SCALE`] once per ray, instead of each far distance once per node (a
+/// multiplication off every node's chain of dependent operations). The far distance
+/// `fl(fl(p − o) · fl(fl(1/d) · s))` has as many roundings, each within a factor 1 ± ε,
+/// as Ize's `fl(fl(fl(p − o) · fl(1/d)) · s)`: the same bound, as conservative.
+#[inline(always)]
+pub(crate) fn far_inv_dir(inv_dir: Vec3A) -> Vec3A {
+    inv_dir * SLAB_FAR_SCALE
+}
+
 /// The ray's test against the eight child boxes of a node, and the descent into them.
 trait BoxTest: Copy {
     /// Tests the ray against the child boxes of `node` within `[0, t_max]`. When it enters
@@ -208,6 +218,8 @@ fn child_key(near: f32, slot: usize) -> u32 {
 struct SlabRay {
     origin: [Vec4; 3],
     inv_dir: [Vec4; 3],
+    /// [`far_inv_dir`].
+    far_inv_dir: [Vec4; 3],
     /// Per axis: index of the near plane (0 = minimum when the direction is ≥ 0).
     near: [usize; 3],
 }
@@ -216,10 +228,12 @@ impl SlabRay {
     #[inline(always)]
     fn new(ray: &Ray) -> Self {
         let inv = safe_inv_dir(ray);
+        let far = far_inv_dir(inv);
         let near = |a: usize| usize::from(inv[a] < 0.0);
         Self {
             origin: [0, 1, 2].map(|a| Vec4::splat(ray.origin[a])),
             inv_dir: [0, 1, 2].map(|a| Vec4::splat(inv[a])),
+            far_inv_dir: [0, 1, 2].map(|a| Vec4::splat(far[a])),
             near: [near(0), near(1), near(2)],
         }
     }
@@ -241,15 +255,22 @@ impl SlabRay {
     /// inlined, a call per half).
     #[inline(always)]
     fn half(&self, node: &Node, h: usize, t_max: f32) -> (u32, Vec4) {
-        let t = |a: usize, side: usize| (node.half(a, side, h) - self.origin[a]) * self.inv_dir[a];
-        let (x0, y0, z0) = (t(0, self.near[0]), t(1, self.near[1]), t(2, self.near[2]));
+        let t = |a: usize, side: usize, inv: &[Vec4; 3]| {
+            (node.half(a, side, h) - self.origin[a]) * inv[a]
+        };
+        let [n0, n1, n2] = self.near;
+        let (x0, y0, z0) = (
+            t(0, n0, &self.inv_dir),
+            t(1, n1, &self.inv_dir),
+            t(2, n2, &self.inv_dir),
+        );
         let (x1, y1, z1) = (
-            t(0, 1 - self.near[0]),
-            t(1, 1 - self.near[1]),
-            t(2, 1 - self.near[2]),
+            t(0, 1 - n0, &self.far_inv_dir),
+            t(1, 1 - n1, &self.far_inv_dir),
+            t(2, 1 - n2, &self.far_inv_dir),
         );
         let near = x0.max(y0).max(z0.max(Vec4::ZERO));
-        let far = (x1.min(y1).min(z1) * SLAB_FAR_SCALE).min(Vec4::splat(t_max));
+        let far = x1.min(y1).min(z1).min(Vec4::splat(t_max));
         (near.cmple(far).bitmask(), near)
     }
 }
@@ -317,6 +338,8 @@ impl BoxTest for SlabRay {
 struct Avx2SlabRay {
     origin: [core::arch::x86_64::__m256; 3],
     inv_dir: [core::arch::x86_64::__m256; 3],
+    /// [`far_inv_dir`].
+    far_inv_dir: [core::arch::x86_64::__m256; 3],
     /// Per axis: index of the near plane (0 = minimum when the direction is ≥ 0).
     near: [usize; 3],
     v3: pulp::x86::V3,
@@ -341,6 +364,7 @@ impl Avx2SlabRay {
         Self {
             origin: splat(ray.origin),
             inv_dir: splat(inv),
+            far_inv_dir: splat(far_inv_dir(inv)),
             near: [near(0), near(1), near(2)],
             v3,
         }
@@ -458,11 +482,14 @@ impl Avx2SlabRay {
         let avx = self.v3.avx;
         let slab = |a: usize| {
             let n = self.near[a];
-            let t = |row: &[f32; WIDTH]| {
+            let t = |row: &[f32; WIDTH], inv: __m256| {
                 let p: __m256 = pulp::cast(*row);
-                avx._mm256_mul_ps(avx._mm256_sub_ps(p, self.origin[a]), self.inv_dir[a])
+                avx._mm256_mul_ps(avx._mm256_sub_ps(p, self.origin[a]), inv)
             };
-            (t(&node.planes[a][n]), t(&node.planes[a][1 - n]))
+            (
+                t(&node.planes[a][n], self.inv_dir[a]),
+                t(&node.planes[a][1 - n], self.far_inv_dir[a]),
+            )
         };
         let (x0, x1) = slab(0);
         let (y0, y1) = slab(1);
@@ -472,10 +499,7 @@ impl Avx2SlabRay {
             avx._mm256_max_ps(z0, avx._mm256_setzero_ps()),
         );
         let far = avx._mm256_min_ps(
-            avx._mm256_mul_ps(
-                avx._mm256_min_ps(avx._mm256_min_ps(x1, y1), z1),
-                avx._mm256_set1_ps(SLAB_FAR_SCALE),
-            ),
+            avx._mm256_min_ps(avx._mm256_min_ps(x1, y1), z1),
             avx._mm256_set1_ps(t_max),
         );
         let entered = avx._mm256_cmp_ps::<_CMP_LE_OQ>(near, far);

@@ -41,7 +41,9 @@ impl Ray {
     pub fn is_valid(&self) -> bool {
         // o·0 + d·0 is 0 in every lane exactly when both are finite (∞·0 and NaN give
         // NaN): one vector test for the six components, on every ray traced.
-        let finite = (self.origin * 0.0 + self.dir * 0.0).cmpeq(Vec3A::ZERO).all();
+        let finite = (self.origin * 0.0 + self.dir * 0.0)
+            .cmpeq(Vec3A::ZERO)
+            .all();
         finite && self.dir.cmpne(Vec3A::ZERO).any() && self.t_max > 0.0
     }
 }
@@ -117,7 +119,11 @@ mod tests {
         // Every component of origin and direction taken in turn to ∞, −∞ and NaN, and
         // the reach to 0, −1, NaN: each is invalid; the same ray without them is valid,
         // also with a direction of one non-zero component and tiny or huge values.
-        let ok = Ray::new(Vec3A::new(1.0, -2.0, 3.0), Vec3A::new(0.0, 0.0, -1e-30), 5.0);
+        let ok = Ray::new(
+            Vec3A::new(1.0, -2.0, 3.0),
+            Vec3A::new(0.0, 0.0, -1e-30),
+            5.0,
+        );
         assert!(ok.is_valid());
         assert!(Ray::infinite(Vec3A::splat(f32::MAX), Vec3A::splat(f32::MIN)).is_valid());
         for bad in [f32::INFINITY, f32::NEG_INFINITY, f32::NAN] {

@@ -12,18 +12,16 @@
 //! packets of eight the same way (`rtcIntersect8`).
 //!
 //! The box test is the single-ray one ([`super::Avx2SlabRay`]) with lanes for rays instead
-//! of children: the same operations in the same order, so a ray enters the same boxes.
+//! of children, but for the far distances: scaled by Ize's factor at the end, as in his
+//! eq. 7, where single rays fold the factor into the reciprocal direction
+//! ([`super::far_inv_dir`]). Both are conservative, so both find every hit, and the hits
+//! are the same; measuring with one reciprocal per axis keeps three registers free in the
+//! packet's inner loop (folding made coherent any-hit packets 7 % slower).
 
 use pulp::x86::V3;
 
 use super::isa::{Avx8, F8};
 use super::{Bvh, Node, StackEntry, INLINE_STACK, SLAB_FAR_SCALE, SMALL_STACK, WIDTH};
-
-/// Index of the reciprocal directions the near planes are measured with, in
-/// [`PacketSlab`]'s `inv_dir`.
-const NEAR: usize = 0;
-/// Index of those of the far planes ([`far_inv_dir`](super::far_inv_dir)).
-const FAR: usize = 1;
 use crate::geometry::ray_packet::PacketRays;
 
 /// Per-packet data of the slab test: origins and reciprocal directions per lane, and the
@@ -31,15 +29,13 @@ use crate::geometry::ray_packet::PacketRays;
 #[derive(Clone, Copy)]
 pub(crate) struct PacketSlab {
     origin: [F8; 3],
-    /// Per axis the reciprocal directions, `[NEAR]` for the near planes and `[FAR]` (scaled,
-    /// [`far_inv_dir`](super::far_inv_dir)) for the far ones.
-    inv_dir: [[F8; 3]; 2],
+    inv_dir: [F8; 3],
     /// Per axis: index of the near plane (0 = minimum when the directions are ≥ 0).
     near: [usize; 3],
-    /// Per axis: the smallest and largest origin and reciprocal direction (near and far)
-    /// of the rays, for [`PacketSlab::culled`].
+    /// Per axis: the smallest and largest origin and reciprocal direction of the rays, for
+    /// [`PacketSlab::culled`].
     origin_range: [[f32; 2]; 3],
-    inv_dir_range: [[[f32; 2]; 3]; 2],
+    inv_dir_range: [[f32; 2]; 3],
 }
 
 impl PacketSlab {
@@ -61,19 +57,11 @@ impl PacketSlab {
                 _ => return None,
             };
         }
-        // The same multiplication as far_inv_dir's, lane for lane.
-        let inv_dir = [
-            inv_dir,
-            inv_dir.map(|i| x8.mul(i, x8.splat(SLAB_FAR_SCALE))),
-        ];
         let mut origin_range = [[0.0; 2]; 3];
-        let mut inv_dir_range = [[[0.0; 2]; 3]; 2];
+        let mut inv_dir_range = [[0.0; 2]; 3];
         for a in 0..3 {
             origin_range[a] = [x8.min_lane(rays.origin[a]), x8.max_lane(rays.origin[a])];
-            for which in [NEAR, FAR] {
-                let i = inv_dir[which][a];
-                inv_dir_range[which][a] = [x8.min_lane(i), x8.max_lane(i)];
-            }
+            inv_dir_range[a] = [x8.min_lane(inv_dir[a]), x8.max_lane(inv_dir[a])];
         }
         Some(Self {
             origin: rays.origin,
@@ -99,30 +87,29 @@ impl PacketSlab {
         let [nx, ny, nz] = self.near;
         let near = x8.max(
             x8.max(
-                self.bounds(x8, node, 0, nx, NEAR).0,
-                self.bounds(x8, node, 1, ny, NEAR).0,
+                self.bounds(x8, node, 0, nx).0,
+                self.bounds(x8, node, 1, ny).0,
             ),
-            x8.max(self.bounds(x8, node, 2, nz, NEAR).0, x8.zero()),
+            x8.max(self.bounds(x8, node, 2, nz).0, x8.zero()),
         );
         let far_planes = x8.min(
             x8.min(
-                self.bounds(x8, node, 0, 1 - nx, FAR).1,
-                self.bounds(x8, node, 1, 1 - ny, FAR).1,
+                self.bounds(x8, node, 0, 1 - nx).1,
+                self.bounds(x8, node, 1, 1 - ny).1,
             ),
-            self.bounds(x8, node, 2, 1 - nz, FAR).1,
+            self.bounds(x8, node, 2, 1 - nz).1,
         );
-        let far = x8.min(far_planes, reach);
+        let far = x8.min(x8.mul(far_planes, x8.splat(SLAB_FAR_SCALE)), reach);
         (x8.bits(x8.le(near, far)), pulp::cast(near))
     }
 
     /// Lower and upper bounds on `(plane − origin) · (1 / direction)` over the packet's
-    /// rays, per child of `node`, for its planes on `axis` and `side` (0 = minima), with
-    /// the reciprocal directions `which` ([`NEAR`] or [`FAR`]).
+    /// rays, per child of `node`, for its planes on `axis` and `side` (0 = minima).
     #[inline(always)]
-    fn bounds(&self, x8: Avx8, node: &Node, axis: usize, side: usize, which: usize) -> (F8, F8) {
+    fn bounds(&self, x8: Avx8, node: &Node, axis: usize, side: usize) -> (F8, F8) {
         let plane: F8 = pulp::cast(node.planes[axis][side]);
         let [o_lo, o_hi] = self.origin_range[axis];
-        let [i_lo, i_hi] = self.inv_dir_range[which][axis];
+        let [i_lo, i_hi] = self.inv_dir_range[axis];
         let (o_lo, o_hi, i_lo, i_hi) = (
             x8.splat(o_lo),
             x8.splat(o_hi),
@@ -139,28 +126,31 @@ impl PacketSlab {
     }
 
     /// The blend mask of the rays that enter child `i` of `node` within `[0, t_max]`: the
-    /// single-ray test of [`super::Avx2SlabRay`] with the lanes for rays.
+    /// single-ray test of [`super::Avx2SlabRay`] with the lanes for rays (the far
+    /// distances scaled at the end, see the module's documentation).
     #[inline(always)]
     fn entered(&self, x8: Avx8, node: &Node, i: usize, t_max: F8) -> F8 {
         let [nx, ny, nz] = self.near;
-        let x0 = self.distance(x8, node.planes[0][nx][i], 0, NEAR);
-        let y0 = self.distance(x8, node.planes[1][ny][i], 1, NEAR);
-        let z0 = self.distance(x8, node.planes[2][nz][i], 2, NEAR);
-        let x1 = self.distance(x8, node.planes[0][1 - nx][i], 0, FAR);
-        let y1 = self.distance(x8, node.planes[1][1 - ny][i], 1, FAR);
-        let z1 = self.distance(x8, node.planes[2][1 - nz][i], 2, FAR);
+        let x0 = self.distance(x8, node.planes[0][nx][i], 0);
+        let y0 = self.distance(x8, node.planes[1][ny][i], 1);
+        let z0 = self.distance(x8, node.planes[2][nz][i], 2);
+        let x1 = self.distance(x8, node.planes[0][1 - nx][i], 0);
+        let y1 = self.distance(x8, node.planes[1][1 - ny][i], 1);
+        let z1 = self.distance(x8, node.planes[2][1 - nz][i], 2);
         let near = x8.max(x8.max(x0, y0), x8.max(z0, x8.zero()));
-        let far = x8.min(x8.min(x8.min(x1, y1), z1), t_max);
+        let far = x8.min(
+            x8.mul(x8.min(x8.min(x1, y1), z1), x8.splat(SLAB_FAR_SCALE)),
+            t_max,
+        );
         x8.le(near, far)
     }
 
-    /// Each ray's distance to the plane at `plane` on `axis`, m, with the reciprocal
-    /// directions `which` ([`NEAR`] or [`FAR`]).
+    /// Each ray's distance to the plane at `plane` on `axis`, m.
     #[inline(always)]
-    fn distance(&self, x8: Avx8, plane: f32, axis: usize, which: usize) -> F8 {
+    fn distance(&self, x8: Avx8, plane: f32, axis: usize) -> F8 {
         x8.mul(
             x8.sub(x8.splat(plane), self.origin[axis]),
-            self.inv_dir[which][axis],
+            self.inv_dir[axis],
         )
     }
 }

@@ -309,6 +309,9 @@ impl SceneGeometry {
     /// The surface at a hit of `ray` found in this scene: point, error bound, normals, uv
     /// and ids. A hit found in another scene names that scene's primitive: it gives a
     /// wrong surface, or `None` where this scene has no such primitive (never a panic).
+    ///
+    /// Inlined into its callers, so that packet queries compile it for AVX2 with the rest.
+    #[inline(always)]
     pub fn surface(&self, ray: &Ray, hit: &PreliminaryHit) -> Option<Hit> {
         let t = hit.t;
         match hit.primitive {
@@ -332,13 +335,6 @@ impl SceneGeometry {
     }
 
     /// [`SceneGeometry::intersect`] of eight rays at once: the same hits, bit for bit.
-    pub fn intersect_packet(&self, rays: &[Ray; PACKET_SIZE]) -> [Option<Hit>; PACKET_SIZE] {
-        let hits = self.intersect_packet_preliminary(rays);
-        std::array::from_fn(|i| hits[i].and_then(|h| self.surface(&rays[i], &h)))
-    }
-
-    /// [`SceneGeometry::intersect_preliminary`] of eight rays at once: the same hits, bit
-    /// for bit.
     ///
     /// Where the CPU has AVX2 ([`Isa`]), rays whose directions share their signs and
     /// dominant axis (a camera's neighbouring pixels, rays towards one light) are traced as
@@ -346,10 +342,27 @@ impl SceneGeometry {
     /// when they visit much the same nodes. Other rays, on a scene of more than 1 MiB of
     /// nodes and triangles, are traced interleaved (each takes a step in turn, and their
     /// waits for memory overlap); otherwise, and without AVX2, one by one.
+    pub fn intersect_packet(&self, rays: &[Ray; PACKET_SIZE]) -> [Option<Hit>; PACKET_SIZE] {
+        self.packet_query(rays, |r| self.intersect(r))
+    }
+
+    /// [`SceneGeometry::intersect_preliminary`] of eight rays at once, traced as
+    /// [`SceneGeometry::intersect_packet`] traces them: the same hits, bit for bit.
     pub fn intersect_packet_preliminary(
         &self,
         rays: &[Ray; PACKET_SIZE],
     ) -> [Option<PreliminaryHit>; PACKET_SIZE] {
+        self.packet_query(rays, |r| self.intersect_preliminary(r))
+    }
+
+    /// The nearest hits of eight rays as `H` (a [`PreliminaryHit`] or a [`Hit`]): as one
+    /// packet, interleaved, or else one by one with `single`.
+    #[inline(always)]
+    fn packet_query<H: PacketOutput>(
+        &self,
+        rays: &[Ray; PACKET_SIZE],
+        single: impl Fn(&Ray) -> Option<H>,
+    ) -> [Option<H>; PACKET_SIZE] {
         #[cfg(target_arch = "x86_64")]
         if let Isa::Avx2(v3) = self.triangle_bvh.isa() {
             let mut hits = [None; PACKET_SIZE];
@@ -371,7 +384,7 @@ impl SceneGeometry {
                 return hits;
             }
         }
-        rays.each_ref().map(|r| self.intersect_preliminary(r))
+        rays.each_ref().map(single)
     }
 
     /// [`SceneGeometry::occluded`] of eight rays at once, traced as one packet when they
@@ -479,6 +492,7 @@ impl SceneGeometry {
     }
 
     /// The surface at a hit of triangle slot `k`; `None` when the scene has no such slot.
+    #[inline(always)]
     fn triangle_hit(&self, k: usize, t: f32, b1: f32, b2: f32) -> Option<Hit> {
         let [p0, p1, p2] = self.packets.get(k / LANES)?.vertices(k % LANES);
         let id = self.triangle_ids.get(k)?;
@@ -545,6 +559,28 @@ impl SceneGeometry {
             }
             _ => hit.point,
         }
+    }
+}
+
+/// What a packet query writes per ray: the preliminary hit itself, or the hit with its
+/// surface, worked out inside the AVX2 function with the rest of the query (a call out of
+/// it, or after it, made packets of camera rays 18 % slower on the 3.7k bunny).
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+trait PacketOutput: Copy {
+    fn from_preliminary(scene: &SceneGeometry, ray: &Ray, hit: PreliminaryHit) -> Option<Self>;
+}
+
+impl PacketOutput for PreliminaryHit {
+    #[inline(always)]
+    fn from_preliminary(_: &SceneGeometry, _: &Ray, hit: PreliminaryHit) -> Option<Self> {
+        Some(hit)
+    }
+}
+
+impl PacketOutput for Hit {
+    #[inline(always)]
+    fn from_preliminary(scene: &SceneGeometry, ray: &Ray, hit: PreliminaryHit) -> Option<Self> {
+        scene.surface(ray, &hit)
     }
 }
 

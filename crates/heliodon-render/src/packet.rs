@@ -9,7 +9,7 @@ use crate::bvh::isa::{Avx8, F8};
 use crate::bvh::packet::PacketSlab;
 use crate::geometry::ray_packet::{PacketHits, PacketRays, WatertightPacket};
 use crate::geometry::triangle::{PacketHit, WatertightRay, LANES};
-use crate::{PreliminaryHit, Ray, SceneGeometry, PACKET_SIZE};
+use crate::{PacketOutput, Ray, SceneGeometry, PACKET_SIZE};
 
 /// The packet's box and triangle test data and `t_max` lanes, or `None` when the rays
 /// cannot be traced as one packet (one is invalid, or they differ in direction signs or
@@ -80,14 +80,14 @@ fn trace_interleaved<const ANY_HIT: bool>(
 /// The nearest (preliminary) hits of eight coherent rays, written to `hits` (in place: the array is large
 /// to return through `vectorize`); `false` when the rays are not coherent (nothing
 /// written).
-pub(crate) struct Nearest<'a> {
+pub(crate) struct Nearest<'a, H> {
     pub scene: &'a SceneGeometry,
     pub rays: &'a [Ray; PACKET_SIZE],
-    pub hits: &'a mut [Option<PreliminaryHit>; PACKET_SIZE],
+    pub hits: &'a mut [Option<H>; PACKET_SIZE],
     pub v3: V3,
 }
 
-impl pulp::NullaryFnOnce for Nearest<'_> {
+impl<H: PacketOutput> pulp::NullaryFnOnce for Nearest<'_, H> {
     type Output = bool;
 
     #[inline(always)]
@@ -127,7 +127,9 @@ impl pulp::NullaryFnOnce for Nearest<'_> {
             (pulp::cast(t), pulp::cast(b1), pulp::cast(b2));
         for (i, hit) in hits.iter_mut().enumerate() {
             let triangle = (slot[i] != usize::MAX).then_some((slot[i], t[i], b1[i], b2[i]));
-            *hit = scene.nearest(&rays[i], triangle);
+            *hit = scene
+                .nearest(&rays[i], triangle)
+                .and_then(|h| H::from_preliminary(scene, &rays[i], h));
         }
         true
     }
@@ -170,14 +172,14 @@ impl pulp::NullaryFnOnce for Occluded<'_> {
 
 /// The nearest (preliminary) hits of eight rays that are not coherent, traced interleaved
 /// ([`Bvh::traverse_interleaved`](crate::Bvh)), written to `hits`.
-pub(crate) struct NearestInterleaved<'a> {
+pub(crate) struct NearestInterleaved<'a, H> {
     pub scene: &'a SceneGeometry,
     pub rays: &'a [Ray; PACKET_SIZE],
-    pub hits: &'a mut [Option<PreliminaryHit>; PACKET_SIZE],
+    pub hits: &'a mut [Option<H>; PACKET_SIZE],
     pub v3: V3,
 }
 
-impl pulp::NullaryFnOnce for NearestInterleaved<'_> {
+impl<H: PacketOutput> pulp::NullaryFnOnce for NearestInterleaved<'_, H> {
     type Output = ();
 
     #[inline(always)]
@@ -202,7 +204,9 @@ impl pulp::NullaryFnOnce for NearestInterleaved<'_> {
         for (i, hit) in hits.iter_mut().enumerate() {
             *hit = if rays[i].is_valid() {
                 let triangle = t[i].zip(best[i]).map(|(t, (k, b1, b2))| (k, t, b1, b2));
-                scene.nearest(&rays[i], triangle)
+                scene
+                    .nearest(&rays[i], triangle)
+                    .and_then(|h| H::from_preliminary(scene, &rays[i], h))
             } else {
                 None
             };

@@ -339,9 +339,10 @@ impl SceneGeometry {
     /// Where the CPU has AVX2 ([`Isa`]), rays whose directions share their signs and
     /// dominant axis (a camera's neighbouring pixels, rays towards one light) are traced as
     /// one packet: each BVH node is fetched and tested once for all eight, which is faster
-    /// when they visit much the same nodes. Other rays, on a scene of more than 1 MiB of
-    /// nodes and triangles, are traced interleaved (each takes a step in turn, and their
-    /// waits for memory overlap); otherwise, and without AVX2, one by one.
+    /// when they visit much the same nodes. Other rays are traced each on its own in the
+    /// same AVX2 function: on a scene of more than 1 MiB of nodes and triangles interleaved
+    /// (each takes a step in turn, and their waits for memory overlap), otherwise one after
+    /// another. Without AVX2, one by one.
     pub fn intersect_packet(&self, rays: &[Ray; PACKET_SIZE]) -> [Option<Hit>; PACKET_SIZE] {
         self.packet_query(rays, |r| self.intersect(r))
     }
@@ -356,7 +357,7 @@ impl SceneGeometry {
     }
 
     /// The nearest hits of eight rays as `H` (a [`PreliminaryHit`] or a [`Hit`]): as one
-    /// packet, interleaved, or else one by one with `single`.
+    /// packet or each on its own with AVX2, or else one by one with `single`.
     #[inline(always)]
     fn packet_query<H: PacketOutput>(
         &self,
@@ -374,15 +375,13 @@ impl SceneGeometry {
             }) {
                 return hits;
             }
-            if self.interleave {
-                v3.vectorize(packet::NearestInterleaved {
-                    scene: self,
-                    rays,
-                    hits: &mut hits,
-                    v3,
-                });
-                return hits;
-            }
+            v3.vectorize(packet::NearestIncoherent {
+                scene: self,
+                rays,
+                hits: &mut hits,
+                v3,
+            });
+            return hits;
         }
         rays.each_ref().map(single)
     }
@@ -399,13 +398,11 @@ impl SceneGeometry {
             }) {
                 return blocked;
             }
-            if self.interleave {
-                return v3.vectorize(packet::OccludedInterleaved {
-                    scene: self,
-                    rays,
-                    v3,
-                });
-            }
+            return v3.vectorize(packet::OccludedIncoherent {
+                scene: self,
+                rays,
+                v3,
+            });
         }
         rays.each_ref().map(|r| self.occluded(r))
     }

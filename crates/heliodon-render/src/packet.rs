@@ -3,6 +3,8 @@
 //! struct's `call` in a `#[target_feature]` function after its CPU check, with the
 //! traversal and the triangle test inlined into it.
 
+use std::cell::Cell;
+
 use pulp::x86::V3;
 
 use crate::bvh::isa::{Avx8, F8};
@@ -51,30 +53,52 @@ fn trace_coherent<const ANY_HIT: bool>(
     )
 }
 
-/// Traces eight rays interleaved through the triangle BVH
-/// ([`Bvh::traverse_interleaved`](crate::Bvh)), each with its own watertight test set up
-/// at its first leaf: `on_hit(ray, slot, hit)` is called for each hit a ray accepts. Rays
-/// that are not valid are skipped. Returns each ray's last hit distance.
+/// Traces eight rays that are not coherent through the triangle BVH, each on its own with
+/// its own watertight test set up at its first leaf: interleaved
+/// ([`Bvh::traverse_interleaved`](crate::Bvh)) on scenes larger than the cache
+/// ([`SceneGeometry::interleave`]), otherwise one after another
+/// ([`Bvh::traverse_each`](crate::Bvh)). `on_hit(ray, slot, hit)` is called for each hit
+/// a ray accepts, and `finish(ray, t)` with each valid ray's last hit distance once it is
+/// traced. Rays that are not valid are skipped.
 #[inline(always)]
-fn trace_interleaved<const ANY_HIT: bool>(
+fn trace_incoherent<const ANY_HIT: bool>(
     v3: V3,
     scene: &SceneGeometry,
     rays: &[Ray; PACKET_SIZE],
     mut on_hit: impl FnMut(usize, usize, PacketHit),
-) -> [Option<f32>; PACKET_SIZE] {
+    mut finish: impl FnMut(usize, Option<f32>),
+) {
     let mut wt: [Option<WatertightRay>; PACKET_SIZE] = [None; PACKET_SIZE];
-    scene.triangle_bvh.traverse_interleaved::<ANY_HIT, _, _>(
-        v3,
-        rays,
-        invalid(rays),
-        #[inline(always)]
-        |i, start, count, t_max| {
-            let w = wt[i].get_or_insert_with(|| WatertightRay::new(&rays[i]));
-            scene.leaf_hit::<ANY_HIT>(w, start, count, t_max, &mut |k, h| on_hit(i, k, h))
-        },
-        #[inline(always)]
-        |start| scene.prefetch_leaf(v3, start),
-    )
+    // The leaf test, written out in each call: only a closure in argument position can be
+    // marked `#[inline(always)]`.
+    macro_rules! leaf {
+        () => {
+            #[inline(always)]
+            |i: usize, start: usize, count: usize, t_max: f32| {
+                let w = wt[i].get_or_insert_with(|| WatertightRay::new(&rays[i]));
+                scene.leaf_hit::<ANY_HIT>(w, start, count, t_max, &mut |k, h| on_hit(i, k, h))
+            }
+        };
+    }
+    let bvh = &scene.triangle_bvh;
+    let skip = invalid(rays);
+    if scene.interleave {
+        let found = bvh.traverse_interleaved::<ANY_HIT, _, _>(
+            v3,
+            rays,
+            skip,
+            leaf!(),
+            #[inline(always)]
+            |start| scene.prefetch_leaf(v3, start),
+        );
+        for (i, t) in found.into_iter().enumerate() {
+            if skip & (1 << i) == 0 {
+                finish(i, t);
+            }
+        }
+    } else {
+        bvh.traverse_each::<ANY_HIT, _, _>(v3, rays, skip, leaf!(), finish);
+    }
 }
 
 /// The nearest (preliminary) hits of eight coherent rays, written to `hits` (in place: the array is large
@@ -170,16 +194,16 @@ impl pulp::NullaryFnOnce for Occluded<'_> {
     }
 }
 
-/// The nearest (preliminary) hits of eight rays that are not coherent, traced interleaved
-/// ([`Bvh::traverse_interleaved`](crate::Bvh)), written to `hits`.
-pub(crate) struct NearestInterleaved<'a, H> {
+/// The nearest (preliminary) hits of eight rays that are not coherent, written to `hits`
+/// (traced as [`trace_incoherent`] traces them).
+pub(crate) struct NearestIncoherent<'a, H> {
     pub scene: &'a SceneGeometry,
     pub rays: &'a [Ray; PACKET_SIZE],
     pub hits: &'a mut [Option<H>; PACKET_SIZE],
     pub v3: V3,
 }
 
-impl<H: PacketOutput> pulp::NullaryFnOnce for NearestInterleaved<'_, H> {
+impl<H: PacketOutput> pulp::NullaryFnOnce for NearestIncoherent<'_, H> {
     type Output = ();
 
     #[inline(always)]
@@ -190,48 +214,53 @@ impl<H: PacketOutput> pulp::NullaryFnOnce for NearestInterleaved<'_, H> {
             hits,
             v3,
         } = self;
-        let mut best: [Option<(usize, f32, f32)>; PACKET_SIZE] = [None; PACKET_SIZE];
-        let t = trace_interleaved::<false>(
+        // Per ray: the triangle slot hit and its barycentrics (cells, as both the hit and
+        // the finish closures reach them).
+        let best: [Cell<Option<(usize, f32, f32)>>; PACKET_SIZE] = Default::default();
+        *hits = [None; PACKET_SIZE];
+        trace_incoherent::<false>(
             v3,
             scene,
             rays,
             #[inline(always)]
             |i, k, h| {
                 scene.prefetch_triangle_id(v3, k);
-                best[i] = Some((k, h.b1, h.b2));
+                best[i].set(Some((k, h.b1, h.b2)));
+            },
+            #[inline(always)]
+            |i, t| {
+                let triangle = t.zip(best[i].get()).map(|(t, (k, b1, b2))| (k, t, b1, b2));
+                hits[i] = scene
+                    .nearest(&rays[i], triangle)
+                    .and_then(|h| H::from_preliminary(scene, &rays[i], h));
             },
         );
-        for (i, hit) in hits.iter_mut().enumerate() {
-            *hit = if rays[i].is_valid() {
-                let triangle = t[i].zip(best[i]).map(|(t, (k, b1, b2))| (k, t, b1, b2));
-                scene
-                    .nearest(&rays[i], triangle)
-                    .and_then(|h| H::from_preliminary(scene, &rays[i], h))
-            } else {
-                None
-            };
-        }
     }
 }
 
-/// Whether each of eight rays that are not coherent is blocked, traced interleaved.
-pub(crate) struct OccludedInterleaved<'a> {
+/// Whether each of eight rays that are not coherent is blocked (traced as
+/// [`trace_incoherent`] traces them).
+pub(crate) struct OccludedIncoherent<'a> {
     pub scene: &'a SceneGeometry,
     pub rays: &'a [Ray; PACKET_SIZE],
     pub v3: V3,
 }
 
-impl pulp::NullaryFnOnce for OccludedInterleaved<'_> {
+impl pulp::NullaryFnOnce for OccludedIncoherent<'_> {
     type Output = [bool; PACKET_SIZE];
 
     #[inline(always)]
     fn call(self) -> Self::Output {
         let Self { scene, rays, v3 } = self;
-        let t = trace_interleaved::<true>(v3, scene, rays, |_, _, _| {});
         let mut blocked = [false; PACKET_SIZE];
-        for (i, b) in blocked.iter_mut().enumerate() {
-            *b = rays[i].is_valid() && (t[i].is_some() || scene.sphere_occludes(&rays[i]));
-        }
+        trace_incoherent::<true>(
+            v3,
+            scene,
+            rays,
+            |_, _, _| {},
+            #[inline(always)]
+            |i, t| blocked[i] = t.is_some() || scene.sphere_occludes(&rays[i]),
+        );
         blocked
     }
 }

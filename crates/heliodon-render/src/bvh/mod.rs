@@ -757,6 +757,75 @@ impl Bvh {
         }
     }
 
+    /// [`Bvh::traverse`] of eight rays one after another in the caller's AVX2 function,
+    /// sharing one traversal stack: the same visits, hits and order as eight calls, without
+    /// eight calls' entry into a target-feature function, set-up and zeroed stack (on the
+    /// bench's random rays a sixth of a ray's instructions).
+    ///
+    /// `leaf(ray, start, count, t_max)` is [`Bvh::traverse`]'s leaf test for ray `ray`;
+    /// `finish(ray, t)` takes each ray's last accepted hit distance as soon as its traversal
+    /// ends (there the CPU's branch history still tells whether it hit, which a loop over
+    /// the results afterwards mispredicts for every other ray). Rays marked in `skip` are
+    /// not traced.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub(crate) fn traverse_each<const ANY_HIT: bool, F, G>(
+        &self,
+        v3: pulp::x86::V3,
+        rays: &[Ray; PACKET],
+        skip: u32,
+        leaf: F,
+        finish: G,
+    ) where
+        F: FnMut(usize, usize, usize, f32) -> Option<f32>,
+        G: FnMut(usize, Option<f32>),
+    {
+        if self.stack_size <= SMALL_STACK {
+            let mut stack = [StackEntry::ZERO; SMALL_STACK];
+            self.traverse_each_with::<ANY_HIT, F, G>(v3, rays, skip, leaf, finish, &mut stack);
+        } else if self.stack_size <= INLINE_STACK {
+            let mut stack = [StackEntry::ZERO; INLINE_STACK];
+            self.traverse_each_with::<ANY_HIT, F, G>(v3, rays, skip, leaf, finish, &mut stack);
+        } else {
+            let mut stack = vec![StackEntry::ZERO; self.stack_size];
+            self.traverse_each_with::<ANY_HIT, F, G>(v3, rays, skip, leaf, finish, &mut stack);
+        }
+    }
+
+    /// [`Bvh::traverse_each`] of a non-empty tree with a stack of at least `stack_size`
+    /// entries.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn traverse_each_with<const ANY_HIT: bool, F, G>(
+        &self,
+        v3: pulp::x86::V3,
+        rays: &[Ray; PACKET],
+        skip: u32,
+        mut leaf: F,
+        mut finish: G,
+        stack: &mut [StackEntry],
+    ) where
+        F: FnMut(usize, usize, usize, f32) -> Option<f32>,
+        G: FnMut(usize, Option<f32>),
+    {
+        for (i, ray) in rays.iter().enumerate() {
+            if skip & (1 << i) == 0 {
+                let found = if self.nodes.is_empty() {
+                    None
+                } else {
+                    self.traverse_with::<ANY_HIT, _>(
+                        Avx2SlabRay::new(ray, v3),
+                        ray.t_max,
+                        #[inline(always)]
+                        |s, c, t| leaf(i, s, c, t),
+                        stack,
+                    )
+                };
+                finish(i, found);
+            }
+        }
+    }
+
     /// [`Bvh::traverse`] of eight rays at once, each on its own (the same visits, hits and
     /// order as eight calls), interleaved: each ray takes one step (a node or a leaf) in
     /// turn and asks the cache for what its next step reads (`prefetch_leaf(start)` for a

@@ -48,9 +48,10 @@ const HALF: usize = WIDTH / 2;
 /// levels, which only degenerate inputs or many millions of triangles give) trace with a
 /// heap stack instead.
 const INLINE_STACK: usize = 71;
-/// The stack of trees up to 6 levels deep (most scenes, up to a few 100 k triangles), so
-/// that zeroing it costs each ray less than [`INLINE_STACK`].
-const SMALL_STACK: usize = 43;
+/// The stack of trees up to 7 levels deep (most scenes, up to a few 100 k triangles: the
+/// SAH-optimal collapse makes the 100 k bunny 7 deep), so that zeroing it costs each ray
+/// less than [`INLINE_STACK`].
+const SMALL_STACK: usize = 50;
 /// A traversal stack entry in 64 bits: the child index (low 32 bits), and the bits of the
 /// entry distance (high 32 bits) with their [`COUNT_BITS`] lowest mantissa bits replaced by
 /// the leaf count (0 for an inner node). Half the size of a `(u32, u32, f32)`, so the

@@ -341,8 +341,9 @@ struct Avx2SlabRay {
     inv_dir: [core::arch::x86_64::__m256; 3],
     /// [`far_inv_dir`].
     far_inv_dir: [core::arch::x86_64::__m256; 3],
-    /// Per axis: index of the near plane (0 = minimum when the direction is ≥ 0).
-    near: [usize; 3],
+    /// Per axis: whether the near plane is the maximum (the direction is < 0); a `bool`,
+    /// so that indexing a node's two planes with it needs no bounds check.
+    near_is_max: [bool; 3],
     v3: pulp::x86::V3,
 }
 
@@ -351,7 +352,6 @@ impl Avx2SlabRay {
     #[inline(always)]
     fn new(ray: &Ray, v3: pulp::x86::V3) -> Self {
         let inv = safe_inv_dir(ray);
-        let near = |a: usize| usize::from(inv[a] < 0.0);
         // Written out, not `[0, 1, 2].map(..)`: that one is not inlined into the AVX2
         // function and costs two calls (each with a `vzeroupper`) per ray.
         let splat = |v: Vec3A| {
@@ -366,7 +366,7 @@ impl Avx2SlabRay {
             origin: splat(ray.origin),
             inv_dir: splat(inv),
             far_inv_dir: splat(far_inv_dir(inv)),
-            near: [near(0), near(1), near(2)],
+            near_is_max: [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0],
             v3,
         }
     }
@@ -482,14 +482,14 @@ impl Avx2SlabRay {
         use core::arch::x86_64::{__m256, _CMP_LE_OQ};
         let avx = self.v3.avx;
         let slab = |a: usize| {
-            let n = self.near[a];
+            let n = self.near_is_max[a];
             let t = |row: &[f32; WIDTH], inv: __m256| {
                 let p: __m256 = pulp::cast(*row);
                 avx._mm256_mul_ps(avx._mm256_sub_ps(p, self.origin[a]), inv)
             };
             (
-                t(&node.planes[a][n], self.inv_dir[a]),
-                t(&node.planes[a][1 - n], self.far_inv_dir[a]),
+                t(&node.planes[a][usize::from(n)], self.inv_dir[a]),
+                t(&node.planes[a][usize::from(!n)], self.far_inv_dir[a]),
             )
         };
         let (x0, x1) = slab(0);
@@ -886,7 +886,8 @@ impl Bvh {
         while active != 0 {
             let mut lanes = active;
             while lanes != 0 {
-                let i = lanes.trailing_zeros() as usize;
+                // Masked to the packet, so that indexing its arrays needs no bounds checks.
+                let i = lanes.trailing_zeros() as usize & (PACKET - 1);
                 lanes &= lanes - 1;
                 let (index, count) = item[i];
                 let next = if count > 0 {

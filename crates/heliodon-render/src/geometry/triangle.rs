@@ -152,16 +152,20 @@ impl WatertightRay {
             );
             [u, v, w] = uvw.map(Vec4::from_array);
         }
-        let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
-        let positive = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
+        // Outside where the edge functions have both signs (paper Listing 1): some is
+        // negative and some positive, that is the least negative and the greatest positive.
+        let both_signs = u.min(v).min(w).cmplt(zero) & u.max(v).max(w).cmpgt(zero);
         let det = u + v + w;
-        // Scaled hit distance (paper eq. 7), tested against (0, t_max·det) without dividing.
+        // Scaled hit distance (paper eq. 7), tested against (0, t_max·|det|) without
+        // dividing, its sign flipped where det's is set (the paper's `xorf`): the sign of
+        // its product with det, which is exact in sign even where the product overflows
+        // or underflows (a NaN product needs a NaN distance or det, rejected anyway). A
+        // zero det needs no test of its own: then t_max·|det| is 0 (or NaN for an infinite
+        // t_max), below every positive scaled distance.
         let t_scaled = u * az + v * bz + w * cz;
-        let flip = det.cmplt(zero);
-        let ts = Vec4::select(flip, -t_scaled, t_scaled);
-        let ds = Vec4::select(flip, -det, det);
-        let inside: BVec4A =
-            !(negative & positive) & det.cmpne(zero) & ts.cmpgt(zero) & ts.cmplt(ds * t_max);
+        let ts = t_scaled.copysign(t_scaled * det);
+        let ds = det.abs();
+        let inside: BVec4A = !both_signs & ts.cmpgt(zero) & ts.cmplt(ds * t_max);
         let mut m = inside.bitmask() & lanes;
         if m == 0 {
             return None;

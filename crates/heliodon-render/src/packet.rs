@@ -9,6 +9,7 @@ use pulp::x86::V3;
 
 use crate::bvh::isa::{Avx8, F8};
 use crate::bvh::packet::PacketSlab;
+use crate::bvh::SlabLanes;
 use crate::geometry::ray_packet::{PacketHits, PacketRays, WatertightPacket};
 use crate::geometry::triangle::{PacketHit, WatertightRay, LANES};
 use crate::{PacketOutput, Ray, SceneGeometry, PACKET_SIZE};
@@ -81,12 +82,13 @@ fn trace_incoherent<const ANY_HIT: bool>(
         };
     }
     let bvh = &scene.triangle_bvh;
-    let skip = invalid(rays);
+    let lanes = SlabLanes::new(v3, rays);
+    let skip = lanes.invalid;
     if scene.interleave {
         let found = bvh.traverse_interleaved::<ANY_HIT, _, _>(
             v3,
             rays,
-            skip,
+            &lanes,
             leaf!(),
             #[inline(always)]
             |start| scene.prefetch_leaf(v3, start),
@@ -97,7 +99,7 @@ fn trace_incoherent<const ANY_HIT: bool>(
             }
         }
     } else {
-        bvh.traverse_each::<ANY_HIT, _, _>(v3, rays, skip, leaf!(), finish);
+        bvh.traverse_each::<ANY_HIT, _, _>(v3, rays, &lanes, leaf!(), finish);
     }
 }
 
@@ -263,16 +265,4 @@ impl pulp::NullaryFnOnce for OccludedIncoherent<'_> {
         );
         blocked
     }
-}
-
-/// Bit `i` set when ray `i` is invalid ([`Ray::is_valid`]): it hits nothing.
-#[inline(always)]
-fn invalid(rays: &[Ray; PACKET_SIZE]) -> u32 {
-    let mut skip = 0;
-    for (i, r) in rays.iter().enumerate() {
-        if !r.is_valid() {
-            skip |= 1 << i;
-        }
-    }
-    skip
 }

@@ -372,6 +372,75 @@ impl Avx2SlabRay {
     }
 }
 
+/// The slab test's per-ray data of eight rays, worked out together in 8-lane operations
+/// (the same IEEE operations as [`Avx2SlabRay::new`], so the same values bit for bit) and
+/// kept as lanes, from which each ray's [`Avx2SlabRay`] is splatted as it starts: its
+/// division is then off the chain of operations that starts its traversal.
+#[cfg(target_arch = "x86_64")]
+pub(crate) struct SlabLanes {
+    origin: [[f32; PACKET]; 3],
+    inv_dir: [[f32; PACKET]; 3],
+    far_inv_dir: [[f32; PACKET]; 3],
+    /// Per axis: bit `i` set when ray `i`'s reciprocal direction is negative there.
+    negative: [u32; 3],
+    /// Bit `i` set when ray `i` is invalid ([`Ray::is_valid`]): it hits nothing.
+    pub invalid: u32,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl SlabLanes {
+    #[inline(always)]
+    pub fn new(v3: pulp::x86::V3, rays: &[Ray; PACKET]) -> Self {
+        use crate::geometry::ray_packet::PacketRays;
+        let x8 = isa::Avx8(v3);
+        let (lanes, valid) = PacketRays::with_validity(x8, rays);
+        let tiny = x8.splat(1e-30);
+        let (mut inv_dir, mut far_inv_dir) = ([[0.0; PACKET]; 3], [[0.0; PACKET]; 3]);
+        let mut negative = [0; 3];
+        for a in 0..3 {
+            // safe_inv_dir's and far_inv_dir's operations, lane for lane.
+            let d = lanes.dir[a];
+            let safe = x8.select(d, x8.copysign(tiny, d), x8.lt(x8.abs(d), tiny));
+            let inv = x8.div(x8.splat(1.0), safe);
+            inv_dir[a] = pulp::cast(inv);
+            far_inv_dir[a] = pulp::cast(x8.mul(inv, x8.splat(SLAB_FAR_SCALE)));
+            negative[a] = x8.bits(x8.lt(inv, x8.zero()));
+        }
+        Self {
+            origin: lanes.origin.map(pulp::cast),
+            inv_dir,
+            far_inv_dir,
+            negative,
+            invalid: !valid & ((1 << PACKET) - 1),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2SlabRay {
+    /// Ray `i`'s test data from the lanes of eight.
+    #[inline(always)]
+    fn from_lanes(lanes: &SlabLanes, i: usize, v3: pulp::x86::V3) -> Self {
+        let i = i & (PACKET - 1);
+        let avx = v3.avx;
+        let splat = |rows: &[[f32; PACKET]; 3]| {
+            [
+                avx._mm256_set1_ps(rows[0][i]),
+                avx._mm256_set1_ps(rows[1][i]),
+                avx._mm256_set1_ps(rows[2][i]),
+            ]
+        };
+        let negative = |a: usize| lanes.negative[a] & (1 << i) != 0;
+        Self {
+            origin: splat(&lanes.origin),
+            inv_dir: splat(&lanes.inv_dir),
+            far_inv_dir: splat(&lanes.far_inv_dir),
+            near_is_max: [negative(0), negative(1), negative(2)],
+            v3,
+        }
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 impl BoxTest for Avx2SlabRay {
     /// A descent without branches on how many children the ray enters (a branch the CPU
@@ -766,15 +835,15 @@ impl Bvh {
     /// `leaf(ray, start, count, t_max)` is [`Bvh::traverse`]'s leaf test for ray `ray`;
     /// `finish(ray, t)` takes each ray's last accepted hit distance as soon as its traversal
     /// ends (there the CPU's branch history still tells whether it hit, which a loop over
-    /// the results afterwards mispredicts for every other ray). Rays marked in `skip` are
-    /// not traced.
+    /// the results afterwards mispredicts for every other ray). The rays' slab data come
+    /// from `lanes`; rays it marks invalid are not traced.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     pub(crate) fn traverse_each<const ANY_HIT: bool, F, G>(
         &self,
         v3: pulp::x86::V3,
         rays: &[Ray; PACKET],
-        skip: u32,
+        lanes: &SlabLanes,
         leaf: F,
         finish: G,
     ) where
@@ -783,13 +852,13 @@ impl Bvh {
     {
         if self.stack_size <= SMALL_STACK {
             let mut stack = [StackEntry::ZERO; SMALL_STACK];
-            self.traverse_each_with::<ANY_HIT, F, G>(v3, rays, skip, leaf, finish, &mut stack);
+            self.traverse_each_with::<ANY_HIT, F, G>(v3, rays, lanes, leaf, finish, &mut stack);
         } else if self.stack_size <= INLINE_STACK {
             let mut stack = [StackEntry::ZERO; INLINE_STACK];
-            self.traverse_each_with::<ANY_HIT, F, G>(v3, rays, skip, leaf, finish, &mut stack);
+            self.traverse_each_with::<ANY_HIT, F, G>(v3, rays, lanes, leaf, finish, &mut stack);
         } else {
             let mut stack = vec![StackEntry::ZERO; self.stack_size];
-            self.traverse_each_with::<ANY_HIT, F, G>(v3, rays, skip, leaf, finish, &mut stack);
+            self.traverse_each_with::<ANY_HIT, F, G>(v3, rays, lanes, leaf, finish, &mut stack);
         }
     }
 
@@ -801,7 +870,7 @@ impl Bvh {
         &self,
         v3: pulp::x86::V3,
         rays: &[Ray; PACKET],
-        skip: u32,
+        lanes: &SlabLanes,
         mut leaf: F,
         mut finish: G,
         stack: &mut [StackEntry],
@@ -810,12 +879,12 @@ impl Bvh {
         G: FnMut(usize, Option<f32>),
     {
         for (i, ray) in rays.iter().enumerate() {
-            if skip & (1 << i) == 0 {
+            if lanes.invalid & (1 << i) == 0 {
                 let found = if self.nodes.is_empty() {
                     None
                 } else {
                     self.traverse_with::<ANY_HIT, _>(
-                        Avx2SlabRay::new(ray, v3),
+                        Avx2SlabRay::from_lanes(lanes, i, v3),
                         ray.t_max,
                         #[inline(always)]
                         |s, c, t| leaf(i, s, c, t),
@@ -836,15 +905,16 @@ impl Bvh {
     /// incoherent rays need as a packet cannot share their nodes.
     ///
     /// `leaf(ray, start, count, t_max)` is [`Bvh::traverse`]'s leaf test for ray `ray`.
-    /// Returns each ray's last accepted hit distance. Rays marked in `skip` are not traced
-    /// (`None`). Trees deeper than the small stack allows trace ray by ray.
+    /// Returns each ray's last accepted hit distance. The rays' slab data come from
+    /// `lanes`; rays it marks invalid are not traced (`None`). Trees deeper than the small
+    /// stack allows trace ray by ray.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     pub(crate) fn traverse_interleaved<const ANY_HIT: bool, F, P>(
         &self,
         v3: pulp::x86::V3,
         rays: &[Ray; PACKET],
-        skip: u32,
+        lanes: &SlabLanes,
         mut leaf: F,
         prefetch_leaf: P,
     ) -> [Option<f32>; PACKET]
@@ -857,17 +927,18 @@ impl Bvh {
         if self.nodes.is_empty() {
             return found;
         }
+        let skip = lanes.invalid;
         if self.stack_size > SMALL_STACK {
             for (i, ray) in rays.iter().enumerate() {
                 if skip & (1 << i) == 0 {
-                    let slab = Avx2SlabRay::new(ray, v3);
+                    let slab = Avx2SlabRay::from_lanes(lanes, i, v3);
                     found[i] = self
                         .traverse_box::<ANY_HIT, _>(slab, ray.t_max, |s, c, t| leaf(i, s, c, t));
                 }
             }
             return found;
         }
-        let new = |i: usize| Avx2SlabRay::new(&rays[i], v3);
+        let new = |i: usize| Avx2SlabRay::from_lanes(lanes, i, v3);
         let slabs = [
             new(0),
             new(1),

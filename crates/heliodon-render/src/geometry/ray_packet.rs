@@ -44,6 +44,14 @@ impl PacketRays {
     /// non-finite origin or direction, a zero direction, `t_max` not > 0).
     #[inline(always)]
     pub fn new(x8: Avx8, rays: &[Ray; PACKET_SIZE]) -> Option<Self> {
+        let (lanes, valid) = Self::with_validity(x8, rays);
+        (valid == 0xff).then_some(lanes)
+    }
+
+    /// The rays as lanes, and a mask with bit `i` set when ray `i` is valid
+    /// ([`Ray::is_valid`], for eight rays in one set of 8-lane tests).
+    #[inline(always)]
+    pub fn with_validity(x8: Avx8, rays: &[Ray; PACKET_SIZE]) -> (Self, u32) {
         // Each ray's fields by value (`each_ref`), not `rays[i]`: no index checks.
         let rays = rays.each_ref();
         let origin = transpose(x8, rays.map(|r| r.origin.into()));
@@ -63,7 +71,7 @@ impl PacketRays {
             x8.or(x8.ne(dir[0], zero), x8.ne(dir[1], zero)),
             x8.ne(dir[2], zero),
         );
-        (x8.bits(x8.and(valid, nonzero)) == 0xff).then_some(Self { origin, dir, t_max })
+        (Self { origin, dir, t_max }, x8.bits(x8.and(valid, nonzero)))
     }
 }
 

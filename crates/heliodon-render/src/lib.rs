@@ -113,8 +113,8 @@ pub struct SceneGeometry {
 
 /// Size of the triangle BVH and triangles beyond which incoherent packets are traced
 /// interleaved: above the 0.5–2 MiB L2 cache of one core of current x86-64 CPUs, where
-/// rays wait for memory. Below it interleaving has no waits to hide and cost up to 7 % (the
-/// 3.7k-triangle bunny of benches/rays.rs, 0.24 MiB).
+/// rays wait for memory. Below it interleaving has no waits to hide and cost 13 % (the
+/// 3.7k-triangle bunny of benches/rays.rs, 0.24 MiB, against one ray after another).
 const INTERLEAVE_BYTES: usize = 1 << 20;
 
 impl SceneGeometry {

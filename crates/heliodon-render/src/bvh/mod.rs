@@ -23,9 +23,10 @@
 //! at once.
 //!
 //! Eight rays at once (x86-64 with AVX2, [`crate::SceneGeometry::intersect_packet`]):
-//! coherent ones traverse together, one per lane (`bvh/packet.rs`); incoherent ones step in
-//! turn with prefetching (`Bvh::traverse_interleaved`), each visiting what it would visit
-//! alone.
+//! coherent ones traverse together, one per lane (`bvh/packet.rs`); incoherent ones each on
+//! their own, visiting what they would visit alone, from slab data worked out for the eight
+//! together (`SlabLanes`): one after another (`Bvh::traverse_each`), or on a tree larger
+//! than the cache stepping in turn with prefetching (`Bvh::traverse_interleaved`).
 
 mod build;
 pub(crate) mod isa;
@@ -820,7 +821,7 @@ impl Bvh {
                     continue;
                 }
             }
-            match pop(stack, &mut sp, t_max) {
+            match pop::<ANY_HIT>(stack, &mut sp, t_max) {
                 Some(next) => item = next,
                 None => return found,
             }
@@ -970,9 +971,9 @@ impl Bvh {
                         Some(t) => {
                             found[i] = Some(t);
                             t_max[i] = t;
-                            pop(&stacks[i], &mut sp[i], t_max[i])
+                            pop::<ANY_HIT>(&stacks[i], &mut sp[i], t_max[i])
                         }
-                        None => pop(&stacks[i], &mut sp[i], t_max[i]),
+                        None => pop::<ANY_HIT>(&stacks[i], &mut sp[i], t_max[i]),
                     }
                 } else {
                     let node = &self.nodes[index as usize];
@@ -982,7 +983,7 @@ impl Bvh {
                     } else {
                         slab.enter(node, t_max[i], stack, sp)
                     }
-                    .or_else(|| pop(stack, sp, t_max[i]))
+                    .or_else(|| pop::<ANY_HIT>(stack, sp, t_max[i]))
                 };
                 match next {
                     Some(next) => {
@@ -1052,9 +1053,19 @@ fn descend(
     (node.child[k], node.count[k])
 }
 
-/// Pops the next stack entry still in front of the closest hit (`t_max`), if any.
+/// Pops the next stack entry still in front of the closest hit (`t_max`), if any. An
+/// any-hit query (`ANY_HIT`) pops the top entry untested: it ends at its first hit, so its
+/// `t_max` never shrinks below an entry's distance, which was within it when pushed.
 #[inline(always)]
-fn pop(stack: &[StackEntry], sp: &mut usize, t_max: f32) -> Option<(u32, u32)> {
+fn pop<const ANY_HIT: bool>(
+    stack: &[StackEntry],
+    sp: &mut usize,
+    t_max: f32,
+) -> Option<(u32, u32)> {
+    if ANY_HIT {
+        *sp = sp.checked_sub(1)?;
+        return Some(stack[*sp].item());
+    }
     while *sp > 0 {
         *sp -= 1;
         let entry = stack[*sp];

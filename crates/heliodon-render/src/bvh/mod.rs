@@ -251,6 +251,15 @@ pub(crate) fn safe_inv_dir(ray: &Ray) -> Vec3A {
     Vec3A::select(d.abs().cmplt(tiny), tiny.copysign(d), d).recip()
 }
 
+/// [`safe_inv_dir`] of one axis of eight directions, with the same operations lane for lane.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn safe_inv_dir8(x8: isa::Avx8, d: isa::F8) -> isa::F8 {
+    let tiny = x8.splat(1e-30);
+    let safe = x8.select(d, x8.copysign(tiny, d), x8.lt(x8.abs(d), tiny));
+    x8.div(x8.splat(1.0), safe)
+}
+
 impl SlabRay {
     /// The test of children `HALF·h .. HALF·(h + 1)`: their entry distances and the mask
     /// of those entered within `[0, t_max]` (a method, not a closure: the closure was not
@@ -395,14 +404,11 @@ impl SlabLanes {
         use crate::geometry::ray_packet::PacketRays;
         let x8 = isa::Avx8(v3);
         let (lanes, valid) = PacketRays::with_validity(x8, rays);
-        let tiny = x8.splat(1e-30);
         let (mut inv_dir, mut far_inv_dir) = ([[0.0; PACKET]; 3], [[0.0; PACKET]; 3]);
         let mut negative = [0; 3];
         for a in 0..3 {
-            // safe_inv_dir's and far_inv_dir's operations, lane for lane.
-            let d = lanes.dir[a];
-            let safe = x8.select(d, x8.copysign(tiny, d), x8.lt(x8.abs(d), tiny));
-            let inv = x8.div(x8.splat(1.0), safe);
+            // far_inv_dir's operation, lane for lane.
+            let inv = safe_inv_dir8(x8, lanes.dir[a]);
             inv_dir[a] = pulp::cast(inv);
             far_inv_dir[a] = pulp::cast(x8.mul(inv, x8.splat(SLAB_FAR_SCALE)));
             negative[a] = x8.bits(x8.lt(inv, x8.zero()));

@@ -21,7 +21,9 @@
 use pulp::x86::V3;
 
 use super::isa::{Avx8, F8};
-use super::{Bvh, Node, StackEntry, INLINE_STACK, SLAB_FAR_SCALE, SMALL_STACK, WIDTH};
+use super::{
+    safe_inv_dir8, Bvh, Node, StackEntry, INLINE_STACK, SLAB_FAR_SCALE, SMALL_STACK, WIDTH,
+};
 use crate::geometry::ray_packet::PacketRays;
 
 /// Per-packet data of the slab test: origins and reciprocal directions per lane, and the
@@ -44,13 +46,10 @@ impl PacketSlab {
     /// [`safe_inv_dir`](super::safe_inv_dir)'s, computed with the same operations.
     #[inline(always)]
     pub fn new(x8: Avx8, rays: &PacketRays) -> Option<Self> {
-        let tiny = x8.splat(1e-30);
         let mut near = [0; 3];
         let mut inv_dir = [x8.zero(); 3];
         for a in 0..3 {
-            let d = rays.dir[a];
-            let safe = x8.select(d, x8.copysign(tiny, d), x8.lt(x8.abs(d), tiny));
-            inv_dir[a] = x8.div(x8.splat(1.0), safe);
+            inv_dir[a] = safe_inv_dir8(x8, rays.dir[a]);
             near[a] = match x8.bits(x8.lt(inv_dir[a], x8.zero())) {
                 0 => 0,
                 0xff => 1,

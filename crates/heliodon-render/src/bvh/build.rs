@@ -297,7 +297,10 @@ fn build_node(refs: &mut [PrimRef], offset: usize, depth: usize, lanes: usize) -
         start: offset as u32,
         count: n as u32,
     };
-    if n <= 2 {
+    // Binary leaves of up to one packet (or two primitives): splitting down to two gave the
+    // collapse little (0.7 % fewer instructions a random ray on the bunnies) and took the
+    // binary tree from 60 to 142 bytes a primitive (the 100 k bunny, measured).
+    if n <= lanes.max(2) {
         return leaf;
     }
     let extent = cbounds.extent();
@@ -307,7 +310,7 @@ fn build_node(refs: &mut [PrimRef], offset: usize, depth: usize, lanes: usize) -
         }
         median_split(refs, extent)
     } else {
-        // Split down to two primitives: the collapse chooses the leaves.
+        // Split down to a packet: the collapse chooses the leaves.
         match best_split(refs, &cbounds, lanes) {
             Some((axis, split)) => partition(refs, &cbounds, axis, split),
             None => median_split(refs, extent),
@@ -513,7 +516,7 @@ mod tests {
             );
             // Every leaf within MAX_LEAF, and nodes mostly full (the greedy collapse this
             // replaced gave the 3.7k bunny 379 nodes of 3.4 children on average, this one
-            // 183 of 7.4); with single-primitive lanes small leaves cost less, and the
+            // 170 of 6.5); with single-primitive lanes small leaves cost less, and the
             // collapse keeps more of them apart.
             let used: Vec<usize> = built
                 .nodes
@@ -525,7 +528,7 @@ mod tests {
                 })
                 .collect();
             let mean = used.iter().sum::<usize>() as f32 / used.len() as f32;
-            let least = if lanes == 4 { 7.0 } else { 5.0 };
+            let least = if lanes == 4 { 5.5 } else { 5.0 };
             assert!(mean > least, "lanes {lanes}: {mean} children per node");
             assert!(built
                 .nodes

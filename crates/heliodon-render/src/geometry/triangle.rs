@@ -173,21 +173,48 @@ impl WatertightRay {
         let rcp = Vec4::ONE / det;
         let t = t_scaled * rcp;
         m &= t.cmplt(Vec4::splat(t_max)).bitmask();
-        let mut best: Option<PacketHit> = None;
-        while m != 0 {
-            let i = m.trailing_zeros() as usize;
-            m &= m - 1;
-            if best.is_none_or(|b| t[i] < b.t) {
-                best = Some(PacketHit {
-                    t: t[i],
-                    lane: i,
-                    b1: v[i] * rcp[i],
-                    b2: w[i] * rcp[i],
-                });
-            }
+        if m == 0 {
+            return None;
         }
-        best
+        // The nearest of the lanes left, the lowest lane among equals, without branches:
+        // the least distance of the lanes in `m`, then the first of them at it. (Indexing
+        // a `Vec4` by a run-time lane is a match, which LLVM compiles to an indirect jump,
+        // mispredicted about every other hit on incoherent rays.)
+        let open = Vec4::select(bits_mask(m), t, Vec4::INFINITY);
+        let least = open.min(Vec4::new(open.y, open.x, open.w, open.z));
+        let least = least.min(Vec4::new(least.z, least.w, least.x, least.y));
+        let lane = (open.cmpeq(least).bitmask() & m).trailing_zeros() as usize & (LANES - 1);
+        let (t, b1, b2) = (t.to_array(), (v * rcp).to_array(), (w * rcp).to_array());
+        Some(PacketHit {
+            t: t[lane],
+            lane,
+            b1: b1[lane],
+            b2: b2[lane],
+        })
     }
+}
+
+/// The lanes set in the low four bits of `mask` as a vector mask: one load and one
+/// comparison (from a table of 1s and 0s), where building it from four bools is a dozen
+/// operations.
+#[inline(always)]
+fn bits_mask(mask: u32) -> BVec4A {
+    const ONES: [[f32; LANES]; 1 << LANES] = {
+        let mut table = [[0.0; LANES]; 1 << LANES];
+        let mut m = 0;
+        while m < 1 << LANES {
+            let mut lane = 0;
+            while lane < LANES {
+                if m & (1 << lane) != 0 {
+                    table[m][lane] = 1.0;
+                }
+                lane += 1;
+            }
+            m += 1;
+        }
+        table
+    };
+    Vec4::from_array(ONES[mask as usize & ((1 << LANES) - 1)]).cmpgt(Vec4::ZERO)
 }
 
 /// The edge functions `u, v, w` of the lanes in `on_edge`, recomputed in double precision
@@ -341,6 +368,11 @@ mod tests {
             3
         );
         assert!(w.intersect4(&packet, 0b1101, 2.0).is_none());
+        // Equal distances: the lowest lane of them, whatever lanes are enabled.
+        let ties = TrianglePacket::new(&[tri(-2.0), tri(-1.0), tri(-3.0), tri(-1.0)]);
+        assert_eq!(w.intersect4(&ties, 0b1111, f32::INFINITY).unwrap().lane, 1);
+        assert_eq!(w.intersect4(&ties, 0b1001, f32::INFINITY).unwrap().lane, 3);
+        assert_eq!(w.intersect4(&ties, 0b0101, f32::INFINITY).unwrap().lane, 0);
         // Zero-filled (unused) lanes never hit even when enabled.
         let one = TrianglePacket::new(&[tri(-3.0)]);
         assert_eq!(w.intersect4(&one, 0b1111, f32::INFINITY).unwrap().lane, 0);

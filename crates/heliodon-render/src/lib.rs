@@ -375,11 +375,14 @@ impl SceneGeometry {
             }) {
                 return hits;
             }
-            v3.vectorize(packet::NearestIncoherent {
-                scene: self,
-                rays,
-                hits: &mut hits,
-                v3,
+            bvh::with_interleaved_stacks(|stacks| {
+                v3.vectorize(packet::NearestIncoherent {
+                    scene: self,
+                    rays,
+                    hits: &mut hits,
+                    stacks,
+                    v3,
+                })
             });
             return hits;
         }
@@ -398,10 +401,13 @@ impl SceneGeometry {
             }) {
                 return blocked;
             }
-            return v3.vectorize(packet::OccludedIncoherent {
-                scene: self,
-                rays,
-                v3,
+            return bvh::with_interleaved_stacks(|stacks| {
+                v3.vectorize(packet::OccludedIncoherent {
+                    scene: self,
+                    rays,
+                    stacks,
+                    v3,
+                })
             });
         }
         rays.each_ref().map(|r| self.occluded(r))

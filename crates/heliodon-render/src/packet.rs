@@ -9,7 +9,7 @@ use pulp::x86::V3;
 
 use crate::bvh::isa::{Avx8, F8};
 use crate::bvh::packet::PacketSlab;
-use crate::bvh::SlabLanes;
+use crate::bvh::{InterleavedStacks, SlabLanes};
 use crate::geometry::ray_packet::{PacketHits, PacketRays, WatertightPacket};
 use crate::geometry::triangle::{PacketHit, WatertightRay, LANES};
 use crate::{PacketOutput, Ray, SceneGeometry, PACKET_SIZE};
@@ -66,6 +66,7 @@ fn trace_incoherent<const ANY_HIT: bool>(
     v3: V3,
     scene: &SceneGeometry,
     rays: &[Ray; PACKET_SIZE],
+    stacks: &mut InterleavedStacks,
     mut on_hit: impl FnMut(usize, usize, PacketHit),
     mut finish: impl FnMut(usize, Option<f32>),
 ) {
@@ -89,6 +90,7 @@ fn trace_incoherent<const ANY_HIT: bool>(
             v3,
             rays,
             &lanes,
+            stacks,
             leaf!(),
             #[inline(always)]
             |start| scene.prefetch_leaf(v3, start),
@@ -202,6 +204,8 @@ pub(crate) struct NearestIncoherent<'a, H> {
     pub scene: &'a SceneGeometry,
     pub rays: &'a [Ray; PACKET_SIZE],
     pub hits: &'a mut [Option<H>; PACKET_SIZE],
+    /// For the interleaved traversal ([`crate::bvh::with_interleaved_stacks`]).
+    pub stacks: &'a mut InterleavedStacks,
     pub v3: V3,
 }
 
@@ -214,6 +218,7 @@ impl<H: PacketOutput> pulp::NullaryFnOnce for NearestIncoherent<'_, H> {
             scene,
             rays,
             hits,
+            stacks,
             v3,
         } = self;
         // Per ray: the triangle slot hit and its barycentrics (cells, as both the hit and
@@ -224,6 +229,7 @@ impl<H: PacketOutput> pulp::NullaryFnOnce for NearestIncoherent<'_, H> {
             v3,
             scene,
             rays,
+            stacks,
             #[inline(always)]
             |i, k, h| {
                 scene.prefetch_triangle_id(v3, k);
@@ -245,6 +251,8 @@ impl<H: PacketOutput> pulp::NullaryFnOnce for NearestIncoherent<'_, H> {
 pub(crate) struct OccludedIncoherent<'a> {
     pub scene: &'a SceneGeometry,
     pub rays: &'a [Ray; PACKET_SIZE],
+    /// As [`NearestIncoherent::stacks`].
+    pub stacks: &'a mut InterleavedStacks,
     pub v3: V3,
 }
 
@@ -253,12 +261,18 @@ impl pulp::NullaryFnOnce for OccludedIncoherent<'_> {
 
     #[inline(always)]
     fn call(self) -> Self::Output {
-        let Self { scene, rays, v3 } = self;
+        let Self {
+            scene,
+            rays,
+            stacks,
+            v3,
+        } = self;
         let mut blocked = [false; PACKET_SIZE];
         trace_incoherent::<true>(
             v3,
             scene,
             rays,
+            stacks,
             |_, _, _| {},
             #[inline(always)]
             |i, t| blocked[i] = t.is_some() || scene.sphere_occludes(&rays[i]),

@@ -922,6 +922,7 @@ impl Bvh {
         v3: pulp::x86::V3,
         rays: &[Ray; PACKET],
         lanes: &SlabLanes,
+        stacks: &mut InterleavedStacks,
         mut leaf: F,
         prefetch_leaf: P,
     ) -> [Option<f32>; PACKET]
@@ -957,7 +958,7 @@ impl Bvh {
             new(7),
         ];
         let mut t_max = rays.each_ref().map(|r| r.t_max);
-        let mut stacks = [[StackEntry::ZERO; SMALL_STACK]; PACKET];
+        let stacks = &mut stacks.0;
         let mut sp = [0usize; PACKET];
         let mut item = [(0u32, 0u32); PACKET];
         let mut active = !skip & ((1 << PACKET) - 1);
@@ -1017,6 +1018,32 @@ impl Bvh {
 /// Rays traced together by [`Bvh::traverse_interleaved`].
 #[cfg(target_arch = "x86_64")]
 const PACKET: usize = crate::PACKET_SIZE;
+
+/// The traversal stacks of [`Bvh::traverse_interleaved`]'s eight rays.
+#[cfg(target_arch = "x86_64")]
+pub(crate) struct InterleavedStacks([[StackEntry; SMALL_STACK]; PACKET]);
+
+#[cfg(target_arch = "x86_64")]
+thread_local! {
+    /// Each thread's [`InterleavedStacks`], kept from one packet to the next: fresh ones
+    /// are 3.2 kB to zero for every eight interleaved rays (on the 100k bunny's random
+    /// rays, a quarter of the instructions callgrind counts).
+    static INTERLEAVED_STACKS: std::cell::RefCell<InterleavedStacks> =
+        const { std::cell::RefCell::new(InterleavedStacks([[StackEntry::ZERO; SMALL_STACK]; PACKET])) };
+}
+
+/// Runs `f` with this thread's [`InterleavedStacks`] (fresh ones if they are in use, as
+/// by a query made from inside a query's callback). What they hold from an earlier packet
+/// is never read: a ray reads only the entries it pushed.
+#[cfg(target_arch = "x86_64")]
+pub(crate) fn with_interleaved_stacks<R>(f: impl FnOnce(&mut InterleavedStacks) -> R) -> R {
+    INTERLEAVED_STACKS.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut stacks) => f(&mut stacks),
+        Err(_) => f(&mut InterleavedStacks(
+            [[StackEntry::ZERO; SMALL_STACK]; PACKET],
+        )),
+    })
+}
 
 /// The next item after a node whose children in `mask` (≠ 0) the ray enters at distances
 /// `near`: the nearest by [`child_key`], with the others pushed farthest first.

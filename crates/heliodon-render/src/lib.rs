@@ -473,13 +473,15 @@ impl SceneGeometry {
     fn prefetch_leaf(&self, v3: pulp::x86::V3, start: usize) {
         use core::arch::x86_64::_MM_HINT_T0;
         if let Some(packet) = self.packets.get(start / LANES) {
-            // Every cache line the packet touches: 144 bytes from any 16-byte boundary.
+            // Every cache line the packet touches: its 144 bytes start 0, 16, 32 or 48
+            // bytes into a line, so they end in the second line after it. (Written out: a
+            // loop over the offsets compiled to a loop of 7 instructions an offset.)
+            const _: () = assert!(std::mem::size_of::<TrianglePacket>() == 144);
+            const _: () = assert!(std::mem::align_of::<TrianglePacket>() == 16);
             let bytes: *const i8 = (packet as *const TrianglePacket).cast();
-            let size = std::mem::size_of::<TrianglePacket>();
-            for offset in (0..size).step_by(64).chain([size - 1]) {
-                v3.sse
-                    ._mm_prefetch::<_MM_HINT_T0>(bytes.wrapping_add(offset));
-            }
+            v3.sse._mm_prefetch::<_MM_HINT_T0>(bytes);
+            v3.sse._mm_prefetch::<_MM_HINT_T0>(bytes.wrapping_add(64));
+            v3.sse._mm_prefetch::<_MM_HINT_T0>(bytes.wrapping_add(128));
         }
     }
 

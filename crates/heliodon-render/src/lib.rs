@@ -20,7 +20,8 @@
 //! - [`SceneGeometry`]: all shapes of a scene behind one `intersect` / `occluded` pair.
 //!   Triangles of every mesh are flattened into one BVH (with shape ids); spheres, which
 //!   are few, go into a second BVH so the triangle loop stays branch-free. Triangles are
-//!   stored in leaf order as packets of four and tested four at a time. Coherent rays can
+//!   stored in leaf order as packets of eight (a whole leaf) and tested eight at a time
+//!   (256-bit operations with AVX2, two halves of four otherwise). Coherent rays can
 //!   also be traced eight at a time ([`SceneGeometry::intersect_packet`]).
 
 #![deny(missing_docs)]
@@ -46,7 +47,7 @@ mod visibility_cache;
 use glam::{Vec2, Vec3, Vec3A};
 
 pub use bvh::{Bvh, Isa};
-use geometry::triangle::{PacketHit, TrianglePacket, WatertightRay, LANES};
+use geometry::triangle::{PacketHit, PacketTest, TrianglePacket, WatertightRay, LANES};
 use geometry::HitPrimitive;
 pub use geometry::{
     Aabb, GeometryError, Hit, Plane, PreliminaryHit, Ray, Sphere, Transform, TriangleMesh,
@@ -70,7 +71,7 @@ pub enum Shape {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SceneError {
     /// More shapes or triangles than a `u32` id can address (for triangles: more than
-    /// `u32::MAX / 4`, as each may take up to four padded packet slots).
+    /// `u32::MAX / 8`, as each may take up to eight padded packet slots).
     #[error("{what}: {count} exceeds the u32 id range")]
     TooMany {
         /// `"shapes"` or `"triangles"`.
@@ -421,27 +422,38 @@ impl SceneGeometry {
         ray: &Ray,
         mut on_hit: impl FnMut(usize, PacketHit),
     ) -> Option<f32> {
-        // The shear of the watertight test is set up at the first leaf reached: most camera
-        // rays of a framed object reach none.
-        let mut wt: Option<WatertightRay> = None;
-        self.triangle_bvh.traverse::<ANY_HIT, _>(
-            ray,
-            #[inline(always)]
-            |start, count, t_max| {
-                let wt = wt.get_or_insert_with(|| WatertightRay::new(ray));
-                self.leaf_hit::<ANY_HIT>(wt, start, count, t_max, &mut on_hit)
-            },
-        )
+        match self.isa() {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2(v3) => v3.vectorize(packet::TraceTriangles::<ANY_HIT, _> {
+                scene: self,
+                ray,
+                on_hit,
+                v3,
+            }),
+            Isa::Baseline => {
+                // The shear of the watertight test is set up at the first leaf reached: most
+                // camera rays of a framed object reach none.
+                let mut wt: Option<WatertightRay> = None;
+                self.triangle_bvh.traverse_baseline::<ANY_HIT, _>(
+                    ray,
+                    #[inline(always)]
+                    |start, count, t_max| {
+                        let wt = wt.get_or_insert_with(|| WatertightRay::new(ray));
+                        self.leaf_hit::<ANY_HIT>(wt, start, count, t_max, &mut on_hit)
+                    },
+                )
+            }
+        }
     }
 
     /// The triangle BVH's leaf test: the triangles at slots `start..start + count` against
-    /// the ray, a packet of four at a time. `on_hit(slot, hit)` is called for each hit
+    /// the ray, a packet of eight at a time (one for a leaf of the 8-wide BVH). `on_hit(slot, hit)` is called for each hit
     /// accepted (each nearer than the last; only the first with `ANY_HIT`); returns the
     /// last one's distance.
     #[inline(always)]
     fn leaf_hit<const ANY_HIT: bool>(
         &self,
-        wt: &WatertightRay,
+        wt: &impl PacketTest,
         start: usize,
         count: usize,
         mut t_max: f32,
@@ -453,7 +465,7 @@ impl SceneGeometry {
         while first < end {
             // Lanes holding triangles of this leaf (the last packet may be partial).
             let lanes = (1u32 << (end - first).min(LANES)) - 1;
-            if let Some(h) = wt.intersect4(&self.packets[first / LANES], lanes, t_max) {
+            if let Some(h) = wt.intersect8(&self.packets[first / LANES], lanes, t_max) {
                 on_hit(first + h.lane, h);
                 found = Some(h.t);
                 if ANY_HIT {
@@ -473,15 +485,17 @@ impl SceneGeometry {
     fn prefetch_leaf(&self, v3: pulp::x86::V3, start: usize) {
         use core::arch::x86_64::_MM_HINT_T0;
         if let Some(packet) = self.packets.get(start / LANES) {
-            // Every cache line the packet touches: its 144 bytes start 0, 16, 32 or 48
-            // bytes into a line, so they end in the second line after it. (Written out: a
-            // loop over the offsets compiled to a loop of 7 instructions an offset.)
-            const _: () = assert!(std::mem::size_of::<TrianglePacket>() == 144);
-            const _: () = assert!(std::mem::align_of::<TrianglePacket>() == 16);
+            // Every cache line the packet touches: its 288 bytes start 0 or 32 bytes into a
+            // line, so they end in the fourth line after it. (Written out: a loop over the
+            // offsets compiled to a loop of 7 instructions an offset.)
+            const _: () = assert!(std::mem::size_of::<TrianglePacket>() == 288);
+            const _: () = assert!(std::mem::align_of::<TrianglePacket>() == 32);
             let bytes: *const i8 = (packet as *const TrianglePacket).cast();
             v3.sse._mm_prefetch::<_MM_HINT_T0>(bytes);
             v3.sse._mm_prefetch::<_MM_HINT_T0>(bytes.wrapping_add(64));
             v3.sse._mm_prefetch::<_MM_HINT_T0>(bytes.wrapping_add(128));
+            v3.sse._mm_prefetch::<_MM_HINT_T0>(bytes.wrapping_add(192));
+            v3.sse._mm_prefetch::<_MM_HINT_T0>(bytes.wrapping_add(256));
         }
     }
 

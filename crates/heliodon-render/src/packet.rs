@@ -11,7 +11,9 @@ use crate::bvh::isa::{Avx8, F8};
 use crate::bvh::packet::PacketSlab;
 use crate::bvh::{InterleavedStacks, SlabLanes};
 use crate::geometry::ray_packet::{PacketHits, PacketRays, WatertightPacket};
-use crate::geometry::triangle::{PacketHit, WatertightRay, LANES};
+use crate::geometry::triangle::{
+    Avx2WatertightRay, PacketHit, WatertightLanes, WatertightRay, LANES,
+};
 use crate::{PacketOutput, Ray, SceneGeometry, PACKET_SIZE};
 
 /// The packet's box and triangle test data and `t_max` lanes, or `None` when the rays
@@ -70,20 +72,25 @@ fn trace_incoherent<const ANY_HIT: bool>(
     mut on_hit: impl FnMut(usize, usize, PacketHit),
     mut finish: impl FnMut(usize, Option<f32>),
 ) {
-    let mut wt: [Option<WatertightRay>; PACKET_SIZE] = [None; PACKET_SIZE];
+    let (packet, valid) = PacketRays::with_validity(Avx8(v3), rays);
+    let frames = WatertightLanes::new(Avx8(v3), &packet);
+    let mut wt: [Option<Avx2WatertightRay>; PACKET_SIZE] = [None; PACKET_SIZE];
     // The leaf test, written out in each call: only a closure in argument position can be
     // marked `#[inline(always)]`.
     macro_rules! leaf {
         () => {
             #[inline(always)]
             |i: usize, start: usize, count: usize, t_max: f32| {
-                let w = wt[i].get_or_insert_with(|| WatertightRay::new(&rays[i]));
+                let w = wt[i].get_or_insert_with(|| Avx2WatertightRay {
+                    ray: frames.ray(i),
+                    x8: Avx8(v3),
+                });
                 scene.leaf_hit::<ANY_HIT>(w, start, count, t_max, &mut |k, h| on_hit(i, k, h))
             }
         };
     }
     let bvh = &scene.triangle_bvh;
-    let lanes = SlabLanes::new(v3, rays);
+    let lanes = SlabLanes::new(v3, &packet, valid);
     let skip = lanes.invalid;
     if scene.interleave {
         let found = bvh.traverse_interleaved::<ANY_HIT, _, _>(
@@ -102,6 +109,42 @@ fn trace_incoherent<const ANY_HIT: bool>(
         }
     } else {
         bvh.traverse_each::<ANY_HIT, _, _>(v3, rays, &lanes, leaf!(), finish);
+    }
+}
+
+/// One ray traced through the triangle BVH ([`SceneGeometry`]'s `trace_triangles`) with
+/// the AVX2 box and triangle tests: `on_hit(slot, hit)` is called for each hit accepted;
+/// returns the last hit distance.
+pub(crate) struct TraceTriangles<'a, const ANY_HIT: bool, F> {
+    pub scene: &'a SceneGeometry,
+    pub ray: &'a Ray,
+    pub on_hit: F,
+    pub v3: V3,
+}
+
+impl<const ANY_HIT: bool, F: FnMut(usize, PacketHit)> pulp::NullaryFnOnce
+    for TraceTriangles<'_, ANY_HIT, F>
+{
+    type Output = Option<f32>;
+
+    #[inline(always)]
+    fn call(mut self) -> Option<f32> {
+        let (scene, ray) = (self.scene, self.ray);
+        // The shear of the watertight test is set up at the first leaf reached: most camera
+        // rays of a framed object reach none.
+        let mut wt: Option<Avx2WatertightRay> = None;
+        scene.triangle_bvh.traverse_avx2::<ANY_HIT, _>(
+            self.v3,
+            ray,
+            #[inline(always)]
+            |start, count, t_max| {
+                let wt = wt.get_or_insert_with(|| Avx2WatertightRay {
+                    ray: WatertightRay::new(ray),
+                    x8: Avx8(self.v3),
+                });
+                scene.leaf_hit::<ANY_HIT>(wt, start, count, t_max, &mut self.on_hit)
+            },
+        )
     }
 }
 

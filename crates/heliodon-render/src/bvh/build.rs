@@ -25,9 +25,9 @@ const BINS: usize = 16;
 /// Largest leaf.
 pub(super) const MAX_LEAF: usize = 8;
 const _: () = assert!(MAX_LEAF >= 2);
-/// SAH cost of one 8-wide node's test relative to one packet test (four triangles): about
-/// as many instructions (the box test and the descent) and more memory (four cache lines
-/// to a packet's three).
+/// SAH cost of one 8-wide node's test relative to one packet test (eight triangles): about
+/// as many instructions (the box test and the descent) and memory (four cache lines to a
+/// packet's five). Measured on the bench's random rays: 0.6 and 1.6 were no faster.
 const NODE_COST: f32 = 1.0;
 /// Below this, subtrees are built on the current thread.
 const PARALLEL_MIN: usize = 4096;
@@ -344,7 +344,7 @@ fn bin_of(c: f32, lo: f32, scale: f32) -> usize {
 
 /// Cost of testing `n` primitives in packets of `lanes`: `⌈n / lanes⌉` packet tests (the
 /// SAH leaf cost when primitives are intersected a packet at a time, as for the 4-triangle
-/// leaves of Wald, Benthin & Boulos 2008, §3).
+/// leaves of Wald, Benthin & Boulos 2008, §3, here eight).
 fn packets(n: usize, lanes: usize) -> f32 {
     n.div_ceil(lanes) as f32
 }

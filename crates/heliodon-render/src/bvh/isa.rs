@@ -168,6 +168,14 @@ impl Avx8 {
         let a = avx._mm256_max_ps(a, avx._mm256_permute_ps::<0b10_11_00_01>(a));
         avx._mm256_cvtss_f32(a)
     }
+    /// The lanes whose bit is set in `bits` (bit `i` for lane `i`), as a blend mask.
+    #[inline(always)]
+    pub fn lanes(self, bits: u32) -> F8 {
+        let (avx, avx2) = (self.0.avx, self.0.avx2);
+        let bit = avx._mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+        let set = avx2._mm256_and_si256(avx._mm256_set1_epi32(bits as i32), bit);
+        avx._mm256_castsi256_ps(avx2._mm256_cmpeq_epi32(set, bit))
+    }
     /// Bit `i` set when lane `i` of the mask is.
     #[inline(always)]
     pub fn bits(self, mask: F8) -> u32 {

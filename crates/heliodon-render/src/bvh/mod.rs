@@ -399,11 +399,15 @@ pub(crate) struct SlabLanes {
 
 #[cfg(target_arch = "x86_64")]
 impl SlabLanes {
+    /// From the rays as lanes and the mask of those valid
+    /// ([`PacketRays::with_validity`](crate::geometry::ray_packet::PacketRays)).
     #[inline(always)]
-    pub fn new(v3: pulp::x86::V3, rays: &[Ray; PACKET]) -> Self {
-        use crate::geometry::ray_packet::PacketRays;
+    pub fn new(
+        v3: pulp::x86::V3,
+        lanes: &crate::geometry::ray_packet::PacketRays,
+        valid: u32,
+    ) -> Self {
         let x8 = isa::Avx8(v3);
-        let (lanes, valid) = PacketRays::with_validity(x8, rays);
         let (mut inv_dir, mut far_inv_dir) = ([[0.0; PACKET]; 3], [[0.0; PACKET]; 3]);
         let mut negative = [0; 3];
         for a in 0..3 {
@@ -655,9 +659,8 @@ where
 
     #[inline(always)]
     fn call(self) -> Option<f32> {
-        let slab = Avx2SlabRay::new(self.ray, self.v3);
         self.bvh
-            .traverse_box::<ANY_HIT, F>(slab, self.ray.t_max, self.leaf)
+            .traverse_avx2::<ANY_HIT, F>(self.v3, self.ray, self.leaf)
     }
 }
 
@@ -746,7 +749,7 @@ impl Bvh {
             return None;
         }
         match self.isa {
-            Isa::Baseline => self.traverse_box::<ANY_HIT, _>(SlabRay::new(ray), ray.t_max, leaf),
+            Isa::Baseline => self.traverse_baseline::<ANY_HIT, _>(ray, leaf),
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2(v3) => v3.vectorize(Avx2Query::<ANY_HIT, F> {
                 bvh: self,
@@ -755,6 +758,41 @@ impl Bvh {
                 v3,
             }),
         }
+    }
+
+    /// [`Bvh::traverse`] with the baseline box test, whatever [`Bvh::isa`] is.
+    #[inline(always)]
+    pub(crate) fn traverse_baseline<const ANY_HIT: bool, F>(
+        &self,
+        ray: &Ray,
+        leaf: F,
+    ) -> Option<f32>
+    where
+        F: FnMut(usize, usize, f32) -> Option<f32>,
+    {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        self.traverse_box::<ANY_HIT, _>(SlabRay::new(ray), ray.t_max, leaf)
+    }
+
+    /// [`Bvh::traverse`] with the AVX2 box test, for a caller compiled with AVX2 (inside
+    /// `pulp`'s `vectorize`), so that its leaf test can be AVX2 code too.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub(crate) fn traverse_avx2<const ANY_HIT: bool, F>(
+        &self,
+        v3: pulp::x86::V3,
+        ray: &Ray,
+        leaf: F,
+    ) -> Option<f32>
+    where
+        F: FnMut(usize, usize, f32) -> Option<f32>,
+    {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        self.traverse_box::<ANY_HIT, _>(Avx2SlabRay::new(ray, v3), ray.t_max, leaf)
     }
 
     /// The instruction set the box tests run with ([`Isa::detect`] unless set).
@@ -1510,12 +1548,12 @@ mod tests {
     /// The nearest hit of every triangle tested one by one with the same watertight test,
     /// `(t, primitives hit at exactly that t)`.
     fn exhaustive(mesh: &crate::TriangleMesh, ray: &Ray) -> Option<(f32, Vec<u32>)> {
-        use crate::geometry::triangle::{TrianglePacket, WatertightRay};
+        use crate::geometry::triangle::{PacketTest, TrianglePacket, WatertightRay};
         let wt = WatertightRay::new(ray);
         let mut best: Option<(f32, Vec<u32>)> = None;
         for i in 0..mesh.triangle_count() {
             let tri = mesh.triangle(i).expect("in range");
-            let Some(h) = wt.intersect4(&TrianglePacket::new(&[tri]), 1, ray.t_max) else {
+            let Some(h) = wt.intersect8(&TrianglePacket::new(&[tri]), 1, ray.t_max) else {
                 continue;
             };
             match &mut best {

@@ -1,8 +1,8 @@
 //! The watertight ray–triangle test of [`super::triangle`] for eight rays at once, one per
 //! 256-bit AVX lane (x86-64 with AVX2, found at run time: [`crate::Isa`]).
 //!
-//! The same test as [`WatertightRay::intersect4`](super::triangle::WatertightRay), with the
-//! lanes swapped: there one ray meets four triangles, here one triangle meets eight rays.
+//! The same test as [`WatertightRay::intersect8`](super::triangle::WatertightRay), with the
+//! lanes swapped: there one ray meets eight triangles, here one triangle meets eight rays.
 //! The eight rays must share the axis permutation `kx, ky, kz` (Woop, Benthin & Wald 2013,
 //! JCGT 2(1), Listing 1), as coherent rays such as a camera's neighbouring pixels do; their
 //! origins and shear constants are per lane. Every lane does the single-ray test's IEEE
@@ -157,7 +157,7 @@ impl WatertightPacket {
     #[inline(always)]
     pub fn intersect(&self, packet: &TrianglePacket, lane: usize, t_max: F8) -> Option<PacketHits> {
         let x8 = Avx8(self.v3);
-        // Vertices relative to each origin, sheared (Listing 1, as in `intersect4`).
+        // Vertices relative to each origin, sheared (Listing 1, as in `intersect8`).
         let (ax, ay, az) = self.sheared(packet, 0, lane);
         let (bx, by, bz) = self.sheared(packet, 1, lane);
         let (cx, cy, cz) = self.sheared(packet, 2, lane);

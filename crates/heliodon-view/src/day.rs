@@ -100,6 +100,10 @@ impl Videos {
 /// A day render in the background; cancelled when dropped (the page left).
 pub struct DayJob {
     cancel: Arc<AtomicBool>,
+    /// Set before the job's last message (`day_done`, `day_cancelled` or `error`), so that
+    /// a client answering that message at once with a new day is not refused while the
+    /// thread is still winding down.
+    finished: Arc<AtomicBool>,
     thread: std::thread::JoinHandle<()>,
 }
 
@@ -111,7 +115,7 @@ impl DayJob {
 
     /// Whether it is still working.
     pub fn running(&self) -> bool {
-        !self.thread.is_finished()
+        !self.finished.load(Ordering::SeqCst) && !self.thread.is_finished()
     }
 }
 
@@ -219,6 +223,8 @@ pub fn start(
     };
     let cancel = Arc::new(AtomicBool::new(false));
     let stop = cancel.clone();
+    let finished = Arc::new(AtomicBool::new(false));
+    let finishing = finished.clone();
     let thread = std::thread::Builder::new()
         .name("heliodon-view-day".into())
         .spawn(move || {
@@ -236,6 +242,7 @@ pub fn start(
                 .and_then(|pool| {
                     pool.install(|| render(&source, &text, &folder_name, &stop, &say, &progress_say))
                 });
+            finishing.store(true, Ordering::SeqCst);
             match result {
                 Ok(Some(video)) => {
                     let file = format!("{folder_name}/day.mp4");
@@ -255,7 +262,11 @@ pub fn start(
             }
         })
         .map_err(|e| Error::Failed(format!("starting the day render: {e}")))?;
-    Ok(DayJob { cancel, thread })
+    Ok(DayJob {
+        cancel,
+        finished,
+        thread,
+    })
 }
 
 /// Renders the day frame by frame (each a [`Sequence::run`] of one frame, so a cancel

@@ -38,6 +38,7 @@ fn trace_coherent<const ANY_HIT: bool>(
     (slab, watertight, t_max): (PacketSlab, WatertightPacket, F8),
     mut on_hit: impl FnMut(usize, &PacketHits, &mut F8),
 ) -> F8 {
+    let x8 = Avx8(v3);
     scene.triangle_bvh.traverse_packet::<ANY_HIT, _>(
         v3,
         &slab,
@@ -49,6 +50,11 @@ fn trace_coherent<const ANY_HIT: bool>(
                 for lane in 0..(start + count - first).min(LANES) {
                     if let Some(h) = watertight.intersect(packet, lane, *t_max) {
                         on_hit(first + lane, &h, t_max);
+                        // An any-hit packet whose rays have all hit is done: the leaf's
+                        // other triangles would be tested against no ray.
+                        if ANY_HIT && x8.bits(x8.gt(*t_max, x8.zero())) == 0 {
+                            return;
+                        }
                     }
                 }
             }

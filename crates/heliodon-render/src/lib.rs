@@ -447,9 +447,9 @@ impl SceneGeometry {
     }
 
     /// The triangle BVH's leaf test: the triangles at slots `start..start + count` against
-    /// the ray, a packet of eight at a time (one for a leaf of the 8-wide BVH). `on_hit(slot, hit)` is called for each hit
-    /// accepted (each nearer than the last; only the first with `ANY_HIT`); returns the
-    /// last one's distance.
+    /// the ray, a packet of eight at a time (one for a leaf of the 8-wide BVH), with the
+    /// packet test `wt`. `on_hit(slot, hit)` is called for each hit accepted (each nearer
+    /// than the last; only the first with `ANY_HIT`); returns the last one's distance.
     #[inline(always)]
     fn leaf_hit<const ANY_HIT: bool>(
         &self,

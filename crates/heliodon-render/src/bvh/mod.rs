@@ -770,9 +770,6 @@ impl Bvh {
     where
         F: FnMut(usize, usize, f32) -> Option<f32>,
     {
-        if self.nodes.is_empty() {
-            return None;
-        }
         self.traverse_box::<ANY_HIT, _>(SlabRay::new(ray), ray.t_max, leaf)
     }
 
@@ -789,9 +786,6 @@ impl Bvh {
     where
         F: FnMut(usize, usize, f32) -> Option<f32>,
     {
-        if self.nodes.is_empty() {
-            return None;
-        }
         self.traverse_box::<ANY_HIT, _>(Avx2SlabRay::new(ray, v3), ray.t_max, leaf)
     }
 
@@ -806,7 +800,7 @@ impl Bvh {
         self.isa = isa;
     }
 
-    /// [`Bvh::traverse`] of a non-empty tree with the box test `slab`: picks the stack.
+    /// [`Bvh::traverse`] with the box test `slab`: picks the stack.
     #[inline(always)]
     fn traverse_box<const ANY_HIT: bool, F>(
         &self,
@@ -817,6 +811,9 @@ impl Bvh {
     where
         F: FnMut(usize, usize, f32) -> Option<f32>,
     {
+        if self.nodes.is_empty() {
+            return None;
+        }
         if self.stack_size <= SMALL_STACK {
             let mut stack = [StackEntry::ZERO; SMALL_STACK];
             self.traverse_with::<ANY_HIT, F>(slab, t_max, leaf, &mut stack)

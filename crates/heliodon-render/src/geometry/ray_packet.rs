@@ -12,7 +12,7 @@
 
 use pulp::x86::V3;
 
-use super::triangle::{edges_in_double, TrianglePacket};
+use super::triangle::{dominant_axis8, edges_in_double, TrianglePacket};
 use super::Ray;
 use crate::bvh::isa::{Avx8, F8};
 use crate::PACKET_SIZE;
@@ -123,12 +123,7 @@ impl WatertightPacket {
     pub fn new(v3: V3, rays: &PacketRays) -> Option<Self> {
         let x8 = Avx8(v3);
         let d = rays.dir;
-        let (ax, ay, az) = (x8.abs(d[0]), x8.abs(d[1]), x8.abs(d[2]));
-        // shear's choice of kz: x when |x| > |y| and |x| > |z|; y when not |x| > |y| but
-        // |y| > |z|; z otherwise.
-        let x_over_y = x8.gt(ax, ay);
-        let is_x = x8.and(x_over_y, x8.gt(ax, az));
-        let is_y = x8.and_not(x_over_y, x8.gt(ay, az));
+        let (is_x, is_y) = dominant_axis8(x8, &d);
         let kz = match (x8.bits(is_x), x8.bits(is_y)) {
             (0xff, _) => 0,
             (0, 0xff) => 1,

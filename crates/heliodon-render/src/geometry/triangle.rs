@@ -109,6 +109,20 @@ pub(crate) fn shear(d: Vec3A) -> ([usize; 3], [f32; 3]) {
     ([kx, ky, kz], [d[kx] * sz, d[ky] * sz, sz])
 }
 
+/// [`shear`]'s choice of `kz` for eight directions (lanes of x, y and z): the lanes where it
+/// is x (|dx| > |dy| and |dx| > |dz|), and those where it is y (|dy| ≥ |dx| and
+/// |dy| > |dz|); z in the others.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn dominant_axis8(x8: Avx8, dir: &[F8; 3]) -> (F8, F8) {
+    let [ax, ay, az] = [x8.abs(dir[0]), x8.abs(dir[1]), x8.abs(dir[2])];
+    let x_over_y = x8.gt(ax, ay);
+    (
+        x8.and(x_over_y, x8.gt(ax, az)),
+        x8.and_not(x_over_y, x8.gt(ay, az)),
+    )
+}
+
 /// The watertight test's per-ray frames ([`shear`]) of eight rays, worked out together in
 /// 8-lane operations, the same IEEE operations as [`shear`] lane for lane, so that a ray's
 /// [`WatertightRay`] is a few loads when it reaches its first leaf, not a division and the
@@ -130,12 +144,7 @@ impl WatertightLanes {
     #[inline(always)]
     pub fn new(x8: Avx8, rays: &super::ray_packet::PacketRays) -> Self {
         let [dx, dy, dz] = rays.dir;
-        let (ax, ay, az) = (x8.abs(dx), x8.abs(dy), x8.abs(dz));
-        // shear's choice: kz = x where |dx| > |dy| and |dx| > |dz|, y where |dy| ≥ |dx|
-        // and |dy| > |dz|, else z.
-        let x_over_y = x8.gt(ax, ay);
-        let kz_x = x8.and(x_over_y, x8.gt(ax, az));
-        let kz_y = x8.and_not(x_over_y, x8.gt(ay, az));
+        let (kz_x, kz_y) = dominant_axis8(x8, &rays.dir);
         // d[kz], d[kz + 1 mod 3], d[kz + 2 mod 3]. (A macro, not a closure: a closure is
         // not always inlined into the AVX2 function.)
         macro_rules! pick {

@@ -232,17 +232,18 @@ impl Bvh {
                     }
                 }
                 if n > 0 {
-                    if !ANY_HIT {
-                        // Nearest first: sort by entry distance (insertion sort).
-                        for j in 1..n {
-                            let h = hits[j];
-                            let mut k = j;
-                            while k > 0 && hits[k - 1].0 > h.0 {
-                                hits[k] = hits[k - 1];
-                                k -= 1;
-                            }
-                            hits[k] = h;
+                    // Nearest first: sort by entry distance (insertion sort). An any-hit
+                    // packet too: its rays' blockers lie mostly in the nearest boxes (the
+                    // bench's camera rays: 2–3 % fewer instructions and 3 % faster than
+                    // in slot order).
+                    for j in 1..n {
+                        let h = hits[j];
+                        let mut k = j;
+                        while k > 0 && hits[k - 1].0 > h.0 {
+                            hits[k] = hits[k - 1];
+                            k -= 1;
                         }
+                        hits[k] = h;
                     }
                     // Push all but the first, farthest first.
                     for &(t, slot) in hits[1..n].iter().rev() {

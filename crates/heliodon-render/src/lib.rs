@@ -478,25 +478,14 @@ impl SceneGeometry {
         found
     }
 
-    /// Asks the cache for the triangles of the leaf starting at slot `start` (its first
-    /// packet, the common leaf) ahead of their test.
+    /// Where the triangles of the leaf starting at slot `start` lie (its first packet, the
+    /// common leaf): an address to prefetch ([`Bvh::traverse_interleaved`]), never read.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn prefetch_leaf(&self, v3: pulp::x86::V3, start: usize) {
-        use core::arch::x86_64::_MM_HINT_T0;
-        if let Some(packet) = self.packets.get(start / LANES) {
-            // Every cache line the packet touches: its 288 bytes start 0 or 32 bytes into a
-            // line, so they end in the fourth line after it. (Written out: a loop over the
-            // offsets compiled to a loop of 7 instructions an offset.)
-            const _: () = assert!(std::mem::size_of::<TrianglePacket>() == 288);
-            const _: () = assert!(std::mem::align_of::<TrianglePacket>() == 32);
-            let bytes: *const i8 = (packet as *const TrianglePacket).cast();
-            v3.sse._mm_prefetch::<_MM_HINT_T0>(bytes);
-            v3.sse._mm_prefetch::<_MM_HINT_T0>(bytes.wrapping_add(64));
-            v3.sse._mm_prefetch::<_MM_HINT_T0>(bytes.wrapping_add(128));
-            v3.sse._mm_prefetch::<_MM_HINT_T0>(bytes.wrapping_add(192));
-            v3.sse._mm_prefetch::<_MM_HINT_T0>(bytes.wrapping_add(256));
-        }
+    fn leaf_lines(&self, start: usize) -> *const i8 {
+        const _: () = assert!(std::mem::size_of::<TrianglePacket>() == 288);
+        const _: () = assert!(std::mem::align_of::<TrianglePacket>() == 32);
+        self.packets.as_ptr().wrapping_add(start / LANES).cast()
     }
 
     /// Asks the cache for the record of triangle slot `k`, which a hit there reads.

@@ -106,7 +106,7 @@ fn trace_incoherent<const ANY_HIT: bool>(
             stacks,
             leaf!(),
             #[inline(always)]
-            |start| scene.prefetch_leaf(v3, start),
+            |start| scene.leaf_lines(start),
         );
         for (i, t) in found.into_iter().enumerate() {
             if skip & (1 << i) == 0 {

@@ -940,8 +940,8 @@ impl Bvh {
 
     /// [`Bvh::traverse`] of eight rays at once, each on its own (the same visits, hits and
     /// order as eight calls), interleaved: each ray takes one step (a node or a leaf) in
-    /// turn and asks the cache for what its next step reads (`prefetch_leaf(start)` for a
-    /// leaf). A ray that reaches a node or leaf not in cache waits for memory, hundreds of
+    /// turn and asks the cache for what its next step reads (from `leaf_lines(start)` for
+    /// a leaf). A ray that reaches a node or leaf not in cache waits for memory, hundreds of
     /// cycles on a large mesh; interleaved, the wait overlaps with the other rays' steps
     /// (memory-level parallelism, as a GPU gets from its many threads in flight), which
     /// incoherent rays need as a packet cannot share their nodes.
@@ -959,13 +959,12 @@ impl Bvh {
         lanes: &SlabLanes,
         stacks: &mut InterleavedStacks,
         mut leaf: F,
-        prefetch_leaf: P,
+        leaf_lines: P,
     ) -> [Option<f32>; PACKET]
     where
         F: FnMut(usize, usize, usize, f32) -> Option<f32>,
-        P: Fn(usize),
+        P: Fn(usize) -> *const i8,
     {
-        use core::arch::x86_64::_MM_HINT_T0;
         let mut found = [None; PACKET];
         if self.nodes.is_empty() {
             return found;
@@ -1030,17 +1029,19 @@ impl Bvh {
                 match next {
                     Some(next) => {
                         item[i] = next;
-                        if next.1 > 0 {
-                            prefetch_leaf(next.0 as usize);
-                        } else {
-                            // All four lines: the planes, then the children the descent reads.
-                            let node = &self.nodes[next.0 as usize];
-                            for row in &node.planes {
-                                v3.sse._mm_prefetch::<_MM_HINT_T0>(row.as_ptr().cast());
-                            }
-                            v3.sse
-                                ._mm_prefetch::<_MM_HINT_T0>(node.child.as_ptr().cast());
-                        }
+                        // The next step's lines, a leaf's or a node's chosen without a
+                        // branch: one on whether a ray's next item is a leaf, which the CPU
+                        // mispredicts as the rays take turns, cost 3-8 % of the rays' rate.
+                        let node_lines: *const i8 =
+                            self.nodes.as_ptr().wrapping_add(next.0 as usize).cast();
+                        prefetch_lines(
+                            v3,
+                            core::hint::select_unpredictable(
+                                next.1 > 0,
+                                leaf_lines(next.0 as usize),
+                                node_lines,
+                            ),
+                        );
                     }
                     None => active &= !(1 << i),
                 }
@@ -1048,6 +1049,22 @@ impl Bvh {
         }
         found
     }
+}
+
+/// Asks the cache for the five lines from `lines` on (an address only, never read: a
+/// prefetch does not fault): all of a leaf's first triangle packet (288 bytes from 0 or 32
+/// bytes into a line), or a node's four (256 bytes from a line's start) and the line after.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn prefetch_lines(v3: pulp::x86::V3, lines: *const i8) {
+    use core::arch::x86_64::_MM_HINT_T0;
+    const _: () = assert!(std::mem::size_of::<Node>() == 256 && std::mem::align_of::<Node>() == 64);
+    // Written out: a loop over the offsets compiled to a loop of 7 instructions an offset.
+    v3.sse._mm_prefetch::<_MM_HINT_T0>(lines);
+    v3.sse._mm_prefetch::<_MM_HINT_T0>(lines.wrapping_add(64));
+    v3.sse._mm_prefetch::<_MM_HINT_T0>(lines.wrapping_add(128));
+    v3.sse._mm_prefetch::<_MM_HINT_T0>(lines.wrapping_add(192));
+    v3.sse._mm_prefetch::<_MM_HINT_T0>(lines.wrapping_add(256));
 }
 
 /// Rays traced together by [`Bvh::traverse_interleaved`].

@@ -273,6 +273,17 @@ impl SceneGeometry {
         ray: &Ray,
         triangle: Option<(usize, f32, f32, f32)>,
     ) -> Option<PreliminaryHit> {
+        let triangle_hit = |(k, t, b1, b2): (usize, f32, f32, f32)| PreliminaryHit {
+            t,
+            primitive: HitPrimitive::Triangle {
+                slot: k as u32,
+                b1,
+                b2,
+            },
+        };
+        if !self.has_spheres() {
+            return triangle.map(triangle_hit);
+        }
         let mut sphere_ray = *ray;
         if let Some((_, t, _, _)) = triangle {
             sphere_ray.t_max = t;
@@ -296,15 +307,7 @@ impl SceneGeometry {
                 primitive: HitPrimitive::Sphere { index: k as u32 },
             });
         }
-        let (k, t, b1, b2) = triangle?;
-        Some(PreliminaryHit {
-            t,
-            primitive: HitPrimitive::Triangle {
-                slot: k as u32,
-                b1,
-                b2,
-            },
-        })
+        triangle.map(triangle_hit)
     }
 
     /// The surface at a hit of `ray` found in this scene: point, error bound, normals, uv
@@ -530,6 +533,12 @@ impl SceneGeometry {
             return false;
         }
         self.trace_triangles::<true>(ray, |_, _| {}).is_some() || self.sphere_occludes(ray)
+    }
+
+    /// Whether the scene has spheres, whose test a packet's rays skip when not.
+    #[inline(always)]
+    fn has_spheres(&self) -> bool {
+        !self.spheres.is_empty()
     }
 
     /// Whether a sphere blocks the ray in `(0, ray.t_max)`.

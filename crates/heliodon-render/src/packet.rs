@@ -237,10 +237,12 @@ impl pulp::NullaryFnOnce for Occluded<'_> {
         );
         // Rays still active (t_max > 0) found no triangle.
         let open = x8.bits(x8.gt(t, x8.zero()));
-        let mut blocked = [true; PACKET_SIZE];
-        for (i, b) in blocked.iter_mut().enumerate() {
-            if open & (1 << i) != 0 {
-                *b = scene.sphere_occludes(&rays[i]);
+        let mut blocked: [bool; PACKET_SIZE] = core::array::from_fn(|i| open & (1 << i) == 0);
+        if open != 0 && scene.has_spheres() {
+            for (i, b) in blocked.iter_mut().enumerate() {
+                if open & (1 << i) != 0 {
+                    *b = scene.sphere_occludes(&rays[i]);
+                }
             }
         }
         Some(blocked)

@@ -237,7 +237,7 @@ impl pulp::NullaryFnOnce for Occluded<'_> {
         );
         // Rays still active (t_max > 0) found no triangle.
         let open = x8.bits(x8.gt(t, x8.zero()));
-        let mut blocked: [bool; PACKET_SIZE] = core::array::from_fn(|i| open & (1 << i) == 0);
+        let mut blocked = bools_of_bits(!open);
         if open != 0 && scene.has_spheres() {
             for (i, b) in blocked.iter_mut().enumerate() {
                 if open & (1 << i) != 0 {
@@ -247,6 +247,18 @@ impl pulp::NullaryFnOnce for Occluded<'_> {
         }
         Some(blocked)
     }
+}
+
+/// Bit `i` of `mask` as element `i`, for the low eight bits: spread to byte `i` by a
+/// multiply by 2⁰ + 2⁷ + 2¹⁴ + … + 2⁴² (which places bit `i` at bit 8i for bits 0–6, the
+/// other products masked off) and a shift for bit 7, where a bool per bit took about 30
+/// instructions a packet.
+#[inline(always)]
+fn bools_of_bits(mask: u32) -> [bool; PACKET_SIZE] {
+    const _: () = assert!(PACKET_SIZE == 8);
+    let low = (u64::from(mask & 0x7f) * 0x0000_0408_1020_4081) & 0x0001_0101_0101_0101;
+    let spread = low | (u64::from(mask >> 7 & 1) << 56);
+    spread.to_le_bytes().map(|byte| byte != 0)
 }
 
 /// The nearest (preliminary) hits of eight rays that are not coherent, written to `hits`
@@ -329,5 +341,20 @@ impl pulp::NullaryFnOnce for OccludedIncoherent<'_> {
             |i, t| blocked[i] = t.is_some() || scene.sphere_occludes(&rays[i]),
         );
         blocked
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bools_of_bits_spreads_every_mask() {
+        for mask in 0..256u32 {
+            let expected: [bool; PACKET_SIZE] = core::array::from_fn(|i| mask & (1 << i) != 0);
+            assert_eq!(bools_of_bits(mask), expected, "{mask:#010b}");
+            // Bits above the eighth are ignored.
+            assert_eq!(bools_of_bits(mask | 0xffff_ff00), expected, "{mask:#010b}");
+        }
     }
 }

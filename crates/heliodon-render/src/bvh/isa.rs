@@ -168,6 +168,27 @@ impl Avx8 {
         let a = avx._mm256_max_ps(a, avx._mm256_permute_ps::<0b10_11_00_01>(a));
         avx._mm256_cvtss_f32(a)
     }
+    /// `[min_lane, max_lane]` of `a` and of `b` together: both folded across their 128-bit
+    /// halves by one pair of shuffles, a's half then in the lower lanes and b's in the
+    /// upper (7 operations a vector, where one at a time takes 11). Minima and maxima are
+    /// exact, so the order of the folds does not change them.
+    #[inline(always)]
+    pub fn lane_ranges2(self, a: F8, b: F8) -> ([f32; 2], [f32; 2]) {
+        let avx = self.0.avx;
+        let lower = avx._mm256_permute2f128_ps::<0x20>(a, b);
+        let upper = avx._mm256_permute2f128_ps::<0x31>(a, b);
+        let mut least = avx._mm256_min_ps(lower, upper);
+        let mut most = avx._mm256_max_ps(lower, upper);
+        least = avx._mm256_min_ps(least, avx._mm256_permute_ps::<0b01_00_11_10>(least));
+        least = avx._mm256_min_ps(least, avx._mm256_permute_ps::<0b10_11_00_01>(least));
+        most = avx._mm256_max_ps(most, avx._mm256_permute_ps::<0b01_00_11_10>(most));
+        most = avx._mm256_max_ps(most, avx._mm256_permute_ps::<0b10_11_00_01>(most));
+        let of_b = |v: F8| self.0.sse._mm_cvtss_f32(avx._mm256_extractf128_ps::<1>(v));
+        (
+            [avx._mm256_cvtss_f32(least), avx._mm256_cvtss_f32(most)],
+            [of_b(least), of_b(most)],
+        )
+    }
     /// The lanes whose bit is set in `bits` (bit `i` for lane `i`), as a blend mask.
     #[inline(always)]
     pub fn lanes(self, bits: u32) -> F8 {
@@ -186,3 +207,38 @@ impl Avx8 {
 /// Eight `f32` lanes.
 #[cfg(target_arch = "x86_64")]
 pub(crate) type F8 = core::arch::x86_64::__m256;
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lane_ranges_of_two_vectors_are_each_ones_own() {
+        // A CPU without AVX2 has no 8-lane queries to test.
+        let Some(v3) = pulp::x86::V3::try_new() else {
+            return;
+        };
+        let x8 = Avx8(v3);
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut value = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            // Values of both signs, some repeated.
+            (state % 9) as f32 - 4.0
+        };
+        for _ in 0..256 {
+            let a: [f32; 8] = std::array::from_fn(|_| value());
+            let b: [f32; 8] = std::array::from_fn(|_| value());
+            let range = |v: &[f32; 8]| {
+                [
+                    v.iter().copied().fold(f32::INFINITY, f32::min),
+                    v.iter().copied().fold(f32::NEG_INFINITY, f32::max),
+                ]
+            };
+            let (ra, rb) = x8.lane_ranges2(pulp::cast(a), pulp::cast(b));
+            assert_eq!((ra, rb), (range(&a), range(&b)), "{a:?} {b:?}");
+            assert_eq!(ra, [x8.min_lane(pulp::cast(a)), x8.max_lane(pulp::cast(a))]);
+        }
+    }
+}

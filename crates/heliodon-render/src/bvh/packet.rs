@@ -59,8 +59,7 @@ impl PacketSlab {
         let mut origin_range = [[0.0; 2]; 3];
         let mut inv_dir_range = [[0.0; 2]; 3];
         for a in 0..3 {
-            origin_range[a] = [x8.min_lane(rays.origin[a]), x8.max_lane(rays.origin[a])];
-            inv_dir_range[a] = [x8.min_lane(inv_dir[a]), x8.max_lane(inv_dir[a])];
+            (origin_range[a], inv_dir_range[a]) = x8.lane_ranges2(rays.origin[a], inv_dir[a]);
         }
         Some(Self {
             origin: rays.origin,

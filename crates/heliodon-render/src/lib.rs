@@ -163,24 +163,26 @@ impl SceneGeometry {
                 count: tris.len(),
             });
         }
-        let tri_bounds: Vec<Aabb> = tris
-            .iter()
-            .map(|[a, b, c]| Aabb {
-                min: a.min(*b).min(*c),
-                max: a.max(*b).max(*c),
-            })
-            .collect();
-        let triangle_bvh = Bvh::build(&tri_bounds, LANES);
+        let triangle_bvh = Bvh::build_triangles(&tris, LANES);
         let order = triangle_bvh.primitive_order();
+        // Each triangle's first slot, which its hits report wherever a ray meets it.
+        let mut first_slot = vec![u32::MAX; tris.len()];
+        for (k, &i) in order.iter().enumerate() {
+            if let Some(first) = first_slot.get_mut(i as usize) {
+                if *first == u32::MAX {
+                    *first = k as u32;
+                }
+            }
+        }
         let packets: Vec<TrianglePacket> = order
             .chunks(LANES)
             .map(|chunk| {
-                let v: Vec<[Vec3A; 3]> = chunk
+                let v: Vec<([Vec3A; 3], u32)> = chunk
                     .iter()
                     .filter(|&&i| i != Bvh::PADDING)
-                    .map(|&i| tris[i as usize])
+                    .map(|&i| (tris[i as usize], first_slot[i as usize]))
                     .collect();
-                TrianglePacket::new(&v)
+                TrianglePacket::with_ids(&v)
             })
             .collect();
         let triangle_ids = order
@@ -276,7 +278,10 @@ impl SceneGeometry {
         let triangle_hit = |(k, t, b1, b2): (usize, f32, f32, f32)| PreliminaryHit {
             t,
             primitive: HitPrimitive::Triangle {
-                slot: k as u32,
+                slot: self
+                    .packets
+                    .get(k / LANES)
+                    .map_or(k as u32, |p| p.id(k % LANES)),
                 b1,
                 b2,
             },
@@ -486,8 +491,8 @@ impl SceneGeometry {
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     fn leaf_lines(&self, start: usize) -> *const i8 {
-        const _: () = assert!(std::mem::size_of::<TrianglePacket>() == 288);
-        const _: () = assert!(std::mem::align_of::<TrianglePacket>() == 32);
+        const _: () = assert!(std::mem::size_of::<TrianglePacket>() == 320);
+        const _: () = assert!(std::mem::align_of::<TrianglePacket>() == 64);
         self.packets.as_ptr().wrapping_add(start / LANES).cast()
     }
 

@@ -7,6 +7,19 @@
 //! Hierarchies" (IEEE Symposium on Interactive Ray Tracing, §3). Subtrees of more than
 //! [`PARALLEL_MIN`] primitives are built in parallel with `rayon::join`.
 //!
+//! Over triangles, a node may instead split by a plane (Stich, Friedrich & Dietrich 2009,
+//! "Spatial Splits in Bounding Volume Hierarchies", High Performance Graphics: the SBVH,
+//! as Embree's high-quality build, which Mitsuba 3 uses): where the two sides of the best
+//! object split overlap by more than α of the root's area (§4.3), [`SPATIAL_BINS`] planes
+//! per axis are tried too, each triangle clipped into the bins it spans; the cheaper
+//! split wins, a triangle across its plane going to both sides as the boxes of its two
+//! parts. The references added are capped at [`SPLIT_BUDGET`] of the triangles, shared
+//! down the tree in proportion to the children's references, so the build stays
+//! deterministic. Measured on the 100 k bunny: 5 % more references and 2.7× the build time
+//! (70 → 190 ms for the whole scene, 2 threads), for no change in its ray rates; a house
+//! with a pitched roof of big tilted triangles over the bunny traces 5 % faster, and long
+//! beams across a scene 1.2–1.6× (see docs/render.md).
+//!
 //! The binary tree is then collapsed into the 8-wide one by the SAH-optimal dynamic
 //! programme of Ylitie, Karras & Laine 2017, "Efficient Incoherent Ray Traversal on GPUs
 //! Through Compressed Wide BVHs" (High Performance Graphics, §4.1): each binary node knows
@@ -28,7 +41,14 @@ const _: () = assert!(MAX_LEAF >= 2);
 /// SAH cost of one 8-wide node's test relative to one packet test (eight triangles): about
 /// as many instructions (the box test and the descent) and memory (four cache lines to a
 /// packet's five). Measured on the bench's random rays: 0.6 and 1.6 were no faster.
-const NODE_COST: f32 = 1.0;
+const NODE_COST: f64 = 1.0;
+/// Spatial bins per axis.
+const SPATIAL_BINS: usize = 16;
+/// Overlap (relative to the root's area) an object split's two sides must have before a
+/// spatial split is tried (Stich et al. 2009, §4.3: α = 10⁻⁵).
+const SPATIAL_ALPHA: f64 = 1e-5;
+/// References spatial splits may add, as a fraction of the primitives.
+const SPLIT_BUDGET: f32 = 0.25;
 /// Below this, subtrees are built on the current thread.
 const PARALLEL_MIN: usize = 4096;
 /// Beyond this depth nodes are split at the object median, so the tree depth stays below
@@ -46,18 +66,23 @@ impl PrimRef {
     fn centroid(&self) -> Vec3A {
         0.5 * (self.min + self.max)
     }
+
+    fn bounds(&self) -> Aabb {
+        Aabb {
+            min: self.min,
+            max: self.max,
+        }
+    }
 }
 
 enum BuildNode {
     Leaf {
         bounds: Aabb,
-        start: u32,
-        count: u32,
+        /// The primitives' indices.
+        prims: Vec<u32>,
     },
     Inner {
         bounds: Aabb,
-        start: u32,
-        count: u32,
         collapse: Collapse,
         children: Box<[BuildNode; 2]>,
     },
@@ -68,7 +93,7 @@ enum BuildNode {
 /// most `i` children of a wide node (`i` in 1..=8).
 #[derive(Clone, Copy)]
 struct Collapse {
-    cost: [f32; WIDTH + 1],
+    cost: [f64; WIDTH + 1],
     /// How the cost of `i` children is reached: 0 for one child (the node itself, as a
     /// leaf or a wide node), else the `j ≤ i` children its two children are spread over.
     spread: [u8; WIDTH + 1],
@@ -86,15 +111,15 @@ impl Collapse {
     /// or a wide node whose eight slots its children share; as `i` children, the best split
     /// of `i` between them, or fewer.
     fn new(bounds: &Aabb, count: usize, children: &[BuildNode; 2], lanes: usize) -> Self {
-        let area = bounds.surface_area();
+        let area = area(bounds);
         let mut table = Self {
-            cost: [f32::INFINITY; WIDTH + 1],
+            cost: [f64::INFINITY; WIDTH + 1],
             spread: [0; WIDTH + 1],
             left_share: [0; WIDTH + 1],
             as_leaf: false,
         };
         // The least cost of the two children spread over `j` slots (`j − 1` splits).
-        let mut spread_cost = [f32::INFINITY; WIDTH + 1];
+        let mut spread_cost = [f64::INFINITY; WIDTH + 1];
         for (j, (best, share)) in spread_cost
             .iter_mut()
             .zip(&mut table.left_share)
@@ -112,7 +137,7 @@ impl Collapse {
         let leaf = if count <= MAX_LEAF {
             area * packets(count, lanes)
         } else {
-            f32::INFINITY
+            f64::INFINITY
         };
         let node = area * NODE_COST + spread_cost[WIDTH];
         table.as_leaf = leaf <= node;
@@ -139,11 +164,24 @@ pub(super) struct Built {
     pub bounds: Aabb,
 }
 
+/// What the build needs besides the references: the lanes of a leaf packet, and for
+/// triangles their vertices, which spatial splits clip.
+struct Context<'a> {
+    lanes: usize,
+    triangles: Option<&'a [[Vec3A; 3]]>,
+    /// Overlap of an object split's two boxes (m²) below which no spatial split is tried:
+    /// α times the root's area, α = 10⁻⁵ (Stich et al. 2009, §4.3).
+    min_overlap: f64,
+}
+
 /// Builds the binary SAH tree, collapses it to 8-wide nodes (children of a node stored in
 /// one node, root at 0) and lays the leaves out in depth-first order, each starting at a
-/// multiple of `lanes`. Boxes that are empty or not finite are left out.
-pub(super) fn build(bounds: &[Aabb], lanes: usize) -> Built {
-    let mut refs: Vec<PrimRef> = bounds
+/// multiple of `lanes`. Boxes that are empty or not finite are left out. With `triangles`
+/// (the primitives' vertices, one triangle per box), nodes may also split by a plane,
+/// the triangles across it going to both sides (clipped), so a primitive may be in more
+/// than one leaf.
+pub(super) fn build(bounds: &[Aabb], lanes: usize, triangles: Option<&[[Vec3A; 3]]>) -> Built {
+    let refs: Vec<PrimRef> = bounds
         .iter()
         .enumerate()
         .filter(|(_, b)| !b.is_empty() && b.min.is_finite() && b.max.is_finite())
@@ -160,18 +198,30 @@ pub(super) fn build(bounds: &[Aabb], lanes: usize) -> Built {
             bounds: Aabb::EMPTY,
         };
     }
-    let root = build_node(&mut refs, 0, 0, lanes);
+    let all = refs.iter().fold(Aabb::EMPTY, |b, r| b.union(r.bounds()));
+    let ctx = Context {
+        lanes,
+        triangles,
+        min_overlap: SPATIAL_ALPHA * area(&all),
+    };
+    let budget = if triangles.is_some() {
+        (refs.len() as f32 * SPLIT_BUDGET) as usize
+    } else {
+        0
+    };
+    let n = refs.len();
+    let root = build_node(refs, 0, budget, &ctx);
     let mut out = Built {
         nodes: vec![Node::EMPTY],
-        order: Vec::with_capacity(refs.len() + refs.len() / 2),
+        order: Vec::with_capacity(n + n / 2),
         bounds: root.bounds(),
     };
     // A root leaf becomes the only child of a root node.
     match &root {
-        BuildNode::Leaf { .. } => emit_children(&[&root], 0, &refs, lanes, &mut out),
+        BuildNode::Leaf { .. } => emit_children(&[&root], 0, lanes, &mut out),
         BuildNode::Inner {
             collapse, children, ..
-        } => flatten(collapse, children, 0, &refs, lanes, &mut out),
+        } => flatten(collapse, children, 0, lanes, &mut out),
     }
     out
 }
@@ -185,11 +235,9 @@ impl BuildNode {
 
     /// Least SAH cost of the subtree as at most `i ≥ 1` children of a wide node (a binary
     /// leaf is always one leaf).
-    fn cost(&self, i: usize, lanes: usize) -> f32 {
+    fn cost(&self, i: usize, lanes: usize) -> f64 {
         match self {
-            Self::Leaf { bounds, count, .. } => {
-                bounds.surface_area() * packets(*count as usize, lanes)
-            }
+            Self::Leaf { bounds, prims } => area(bounds) * packets(prims.len(), lanes),
             Self::Inner { collapse, .. } => collapse.cost[i],
         }
     }
@@ -201,7 +249,6 @@ fn flatten(
     collapse: &Collapse,
     children: &[BuildNode; 2],
     slot: usize,
-    refs: &[PrimRef],
     lanes: usize,
     out: &mut Built,
 ) {
@@ -209,7 +256,7 @@ fn flatten(
     let left = usize::from(collapse.left_share[WIDTH]);
     gather(&children[0], left, &mut kids);
     gather(&children[1], WIDTH - left, &mut kids);
-    emit_children(&kids, slot, refs, lanes, out);
+    emit_children(&kids, slot, lanes, out);
 }
 
 /// Appends the at most `i` wide-node children that stand for `node`'s subtree in its
@@ -231,27 +278,31 @@ fn gather<'a>(node: &'a BuildNode, i: usize, kids: &mut Vec<&'a BuildNode>) {
 /// Writes the children `kids` into the node at `slot`: leaves (binary leaves, and inner
 /// nodes the collapse tests as one leaf) to the primitive order, inner nodes as new wide
 /// nodes.
-fn emit_children(
-    kids: &[&BuildNode],
-    slot: usize,
-    refs: &[PrimRef],
-    lanes: usize,
-    out: &mut Built,
-) {
+fn emit_children(kids: &[&BuildNode], slot: usize, lanes: usize, out: &mut Built) {
     for (i, kid) in kids.iter().enumerate() {
-        let (bounds, start, count) = match kid {
-            BuildNode::Leaf {
-                bounds,
-                start,
-                count,
-            } => (bounds, *start, *count),
+        let first = out.order.len();
+        let bounds = match kid {
+            BuildNode::Leaf { bounds, prims } => {
+                out.order.extend_from_slice(prims);
+                bounds
+            }
             BuildNode::Inner {
-                bounds,
-                start,
-                count,
-                collapse,
-                ..
-            } if collapse.as_leaf => (bounds, *start, *count),
+                bounds, collapse, ..
+            } if collapse.as_leaf => {
+                // Its primitives once each: one split across the subtree's planes is in
+                // more than one of its leaves.
+                subtree_prims(kid, &mut out.order);
+                out.order[first..].sort_unstable();
+                let mut unique = first;
+                for k in first..out.order.len() {
+                    if k == first || out.order[k] != out.order[unique - 1] {
+                        out.order[unique] = out.order[k];
+                        unique += 1;
+                    }
+                }
+                out.order.truncate(unique);
+                bounds
+            }
             BuildNode::Inner {
                 bounds,
                 collapse,
@@ -261,17 +312,25 @@ fn emit_children(
                 let child = out.nodes.len();
                 out.nodes.push(Node::EMPTY);
                 out.nodes[slot].set_child(i, bounds, child as u32, 0);
-                flatten(collapse, children, child, refs, lanes, out);
+                flatten(collapse, children, child, lanes, out);
                 continue;
             }
         };
-        let first = out.order.len();
-        let s = start as usize;
-        out.order
-            .extend(refs[s..s + count as usize].iter().map(|r| r.index));
+        let count = (out.order.len() - first) as u32;
         out.order
             .resize(out.order.len().div_ceil(lanes) * lanes, super::Bvh::PADDING);
         out.nodes[slot].set_child(i, bounds, first as u32, count);
+    }
+}
+
+/// Appends the primitives of every leaf below `node`.
+fn subtree_prims(node: &BuildNode, out: &mut Vec<u32>) {
+    match node {
+        BuildNode::Leaf { prims, .. } => out.extend_from_slice(prims),
+        BuildNode::Inner { children, .. } => {
+            subtree_prims(&children[0], out);
+            subtree_prims(&children[1], out);
+        }
     }
 }
 
@@ -281,58 +340,97 @@ struct Bin {
     count: u32,
 }
 
-fn build_node(refs: &mut [PrimRef], offset: usize, depth: usize, lanes: usize) -> BuildNode {
+/// The binary subtree over `refs`, at `depth`, allowed `budget` more references than it
+/// has (made by spatial splits).
+fn build_node(mut refs: Vec<PrimRef>, depth: usize, budget: usize, ctx: &Context) -> BuildNode {
+    let lanes = ctx.lanes;
     let n = refs.len();
     let mut bounds = Aabb::EMPTY;
     let mut cbounds = Aabb::EMPTY;
-    for r in refs.iter() {
-        bounds = bounds.union(Aabb {
-            min: r.min,
-            max: r.max,
-        });
+    for r in &refs {
+        bounds = bounds.union(r.bounds());
         cbounds = cbounds.grow(r.centroid());
     }
-    let leaf = BuildNode::Leaf {
+    let leaf = |refs: &[PrimRef]| BuildNode::Leaf {
         bounds,
-        start: offset as u32,
-        count: n as u32,
+        prims: refs.iter().map(|r| r.index).collect(),
     };
     // Binary leaves of up to one packet (or two primitives): splitting down to two gave the
     // collapse little (0.7 % fewer instructions a random ray on the bunnies) and took the
     // binary tree from 60 to 142 bytes a primitive (the 100 k bunny, measured).
     if n <= lanes.max(2) {
-        return leaf;
+        return leaf(&refs);
     }
     let extent = cbounds.extent();
-    let mid = if depth >= MEDIAN_DEPTH || extent.max_element() <= 0.0 {
+    let mut budget = budget;
+    let right = if depth >= MEDIAN_DEPTH || extent.max_element() <= 0.0 {
         if n <= MAX_LEAF {
-            return leaf;
+            return leaf(&refs);
         }
-        median_split(refs, extent)
+        median_split(&mut refs, extent)
     } else {
         // Split down to a packet: the collapse chooses the leaves.
-        match best_split(refs, &cbounds, lanes) {
-            Some((axis, split)) => partition(refs, &cbounds, axis, split),
-            None => median_split(refs, extent),
+        let object = best_split(&refs, &cbounds, lanes);
+        let spatial = match ctx.triangles {
+            Some(triangles)
+                if budget > 0
+                    && object
+                        .as_ref()
+                        .is_none_or(|o| o.overlap() > ctx.min_overlap) =>
+            {
+                best_spatial_split(&refs, &bounds, triangles, lanes)
+                    .filter(|s| s.duplicates <= budget)
+                    .filter(|s| object.as_ref().is_none_or(|o| s.cost < o.cost))
+            }
+            _ => None,
+        };
+        match (spatial, object) {
+            (Some(split), object) => {
+                let triangles = ctx.triangles.unwrap_or_default();
+                let mut right = spatial_partition(&mut refs, &bounds, triangles, &split);
+                if refs.is_empty() || right.is_empty() {
+                    // Every piece on one side rounded empty: the references are the node's
+                    // own, unclipped; split them by objects instead.
+                    refs.append(&mut right);
+                    match object {
+                        Some(o) => {
+                            let mid = partition(&mut refs, &cbounds, o.axis, o.bin);
+                            refs.split_off(mid)
+                        }
+                        None => median_split(&mut refs, extent),
+                    }
+                } else {
+                    budget = budget.saturating_sub(refs.len() + right.len() - n);
+                    right
+                }
+            }
+            (None, Some(split)) => {
+                let mid = partition(&mut refs, &cbounds, split.axis, split.bin);
+                refs.split_off(mid)
+            }
+            (None, None) => median_split(&mut refs, extent),
         }
     };
-    let (left, right) = refs.split_at_mut(mid);
+    let left = refs;
+    // What is left of the budget, shared in proportion to the children's references.
+    let left_budget = budget * left.len() / (left.len() + right.len());
+    let right_budget = budget - left_budget;
     let (l, r) = if n > PARALLEL_MIN {
         rayon::join(
-            || build_node(left, offset, depth + 1, lanes),
-            || build_node(right, offset + mid, depth + 1, lanes),
+            || build_node(left, depth + 1, left_budget, ctx),
+            || build_node(right, depth + 1, right_budget, ctx),
         )
     } else {
         (
-            build_node(left, offset, depth + 1, lanes),
-            build_node(right, offset + mid, depth + 1, lanes),
+            build_node(left, depth + 1, left_budget, ctx),
+            build_node(right, depth + 1, right_budget, ctx),
         )
     };
     let children = Box::new([l, r]);
     BuildNode::Inner {
         bounds,
-        start: offset as u32,
-        count: n as u32,
+        // Its primitives, each once (each is in `refs` once, however its pieces spread
+        // below), for the collapse's choice to test it as one leaf.
         collapse: Collapse::new(&bounds, n, &children, lanes),
         children,
     }
@@ -342,17 +440,47 @@ fn bin_of(c: f32, lo: f32, scale: f32) -> usize {
     (((c - lo) * scale) as usize).min(BINS - 1)
 }
 
+/// Surface area of `b`, m² (0 when empty), in f64: the SAH's areas and their sums stay
+/// finite for any f32 box, where f32 overflows for extents beyond about 10¹⁹ m.
+fn area(b: &Aabb) -> f64 {
+    if b.is_empty() {
+        return 0.0;
+    }
+    let [x, y, z] = [0, 1, 2].map(|a| f64::from(b.max[a]) - f64::from(b.min[a]));
+    2.0 * (x * y + y * z + z * x)
+}
+
 /// Cost of testing `n` primitives in packets of `lanes`: `⌈n / lanes⌉` packet tests (the
 /// SAH leaf cost when primitives are intersected a packet at a time, as for the 4-triangle
 /// leaves of Wald, Benthin & Boulos 2008, §3, here eight).
-fn packets(n: usize, lanes: usize) -> f32 {
-    n.div_ceil(lanes) as f32
+fn packets(n: usize, lanes: usize) -> f64 {
+    n.div_ceil(lanes) as f64
 }
 
-/// The split `(axis, first bin of the right side)` of least SAH cost
-/// `A_L ⌈N_L / lanes⌉ + A_R ⌈N_R / lanes⌉` (in packet tests times m²), if any.
-fn best_split(refs: &[PrimRef], cbounds: &Aabb, lanes: usize) -> Option<(usize, usize)> {
-    let mut best: Option<(f32, usize, usize)> = None;
+/// An object split: the references whose centroids fall in bins below `bin` of `axis`
+/// (of [`BINS`] over the centroids' box) go left.
+struct ObjectSplit {
+    /// SAH cost, packet tests times m².
+    cost: f64,
+    axis: usize,
+    bin: usize,
+    left: Aabb,
+    right: Aabb,
+}
+
+impl ObjectSplit {
+    /// Area where the two sides' boxes overlap, m²: what a spatial split could save.
+    fn overlap(&self) -> f64 {
+        area(&Aabb {
+            min: self.left.min.max(self.right.min),
+            max: self.left.max.min(self.right.max),
+        })
+    }
+}
+
+/// The object split of least SAH cost `A_L ⌈N_L / lanes⌉ + A_R ⌈N_R / lanes⌉`, if any.
+fn best_split(refs: &[PrimRef], cbounds: &Aabb, lanes: usize) -> Option<ObjectSplit> {
+    let mut best: Option<ObjectSplit> = None;
     for axis in 0..3 {
         let lo = cbounds.min[axis];
         let ext = cbounds.max[axis] - lo;
@@ -366,18 +494,15 @@ fn best_split(refs: &[PrimRef], cbounds: &Aabb, lanes: usize) -> Option<(usize, 
         }; BINS];
         for r in refs {
             let b = &mut bins[bin_of(r.centroid()[axis], lo, scale)];
-            b.bounds = b.bounds.union(Aabb {
-                min: r.min,
-                max: r.max,
-            });
+            b.bounds = b.bounds.union(r.bounds());
             b.count += 1;
         }
         // Sweep from the right, then from the left.
-        let mut right_area = [0.0f32; BINS];
+        let mut right = [Aabb::EMPTY; BINS];
         let mut acc = Aabb::EMPTY;
         for i in (1..BINS).rev() {
             acc = acc.union(bins[i].bounds);
-            right_area[i] = acc.surface_area();
+            right[i] = acc;
         }
         let mut left = Aabb::EMPTY;
         let mut left_count = 0u32;
@@ -388,16 +513,271 @@ fn best_split(refs: &[PrimRef], cbounds: &Aabb, lanes: usize) -> Option<(usize, 
             if left_count == 0 || right_count == 0 {
                 continue;
             }
-            let cost = left.surface_area() * packets(left_count as usize, lanes)
-                + right_area[split] * packets(right_count as usize, lanes);
-            if best.is_none_or(|(c, _, _)| cost < c) {
-                best = Some((cost, axis, split));
+            let cost = area(&left) * packets(left_count as usize, lanes)
+                + area(&right[split]) * packets(right_count as usize, lanes);
+            if best.as_ref().is_none_or(|b| cost < b.cost) {
+                best = Some(ObjectSplit {
+                    cost,
+                    axis,
+                    bin: split,
+                    left,
+                    right: right[split],
+                });
             }
         }
     }
-    best.map(|(_, axis, split)| (axis, split))
+    best
 }
 
+/// A spatial split (Stich, Friedrich & Dietrich 2009, "Spatial Splits in Bounding Volume
+/// Hierarchies", High Performance Graphics, §4): the plane at `bin` of [`SPATIAL_BINS`]
+/// over the node's box on `axis`; references wholly below it go left, wholly above go
+/// right, and those across it are clipped into both.
+struct SpatialSplit {
+    /// SAH cost, packet tests times m².
+    cost: f64,
+    axis: usize,
+    bin: usize,
+    /// References it adds (those across the plane).
+    duplicates: usize,
+}
+
+/// Lane masks of the three axes.
+const AXES: [glam::BVec3A; 3] = [
+    glam::BVec3A::new(true, false, false),
+    glam::BVec3A::new(false, true, false),
+    glam::BVec3A::new(false, false, true),
+];
+
+/// The spatial bin of coordinate `c` over `[lo, lo + BINS / scale]`.
+fn spatial_bin(c: f32, lo: f32, scale: f32) -> usize {
+    (((c - lo) * scale).max(0.0) as usize).min(SPATIAL_BINS - 1)
+}
+
+/// The plane between spatial bins `bin − 1` and `bin` of `[lo, hi]`, m.
+fn spatial_plane(lo: f32, hi: f32, bin: usize) -> f32 {
+    if bin >= SPATIAL_BINS {
+        hi
+    } else {
+        lo + (hi - lo) * (bin as f32 / SPATIAL_BINS as f32)
+    }
+}
+
+/// The spatial split of least SAH cost (§4.2: each reference clipped into every bin it
+/// spans, counted where it enters and where it leaves), if any.
+fn best_spatial_split(
+    refs: &[PrimRef],
+    bounds: &Aabb,
+    triangles: &[[Vec3A; 3]],
+    lanes: usize,
+) -> Option<SpatialSplit> {
+    let mut best: Option<SpatialSplit> = None;
+    for axis in 0..3 {
+        let (lo, hi) = (bounds.min[axis], bounds.max[axis]);
+        if hi.is_nan() || hi <= lo {
+            continue;
+        }
+        let scale = SPATIAL_BINS as f32 / (hi - lo);
+        let mut boxes = [Aabb::EMPTY; SPATIAL_BINS];
+        let mut entries = [0u32; SPATIAL_BINS];
+        let mut exits = [0u32; SPATIAL_BINS];
+        for r in refs {
+            // Coordinates by array index: a `Vec3A`'s run-time index is a match.
+            let first = spatial_bin(r.min.to_array()[axis], lo, scale);
+            let last = spatial_bin(r.max.to_array()[axis], lo, scale);
+            entries[first] += 1;
+            exits[last] += 1;
+            if first == last {
+                boxes[first] = boxes[first].union(r.bounds());
+                continue;
+            }
+            chop(
+                &triangles[r.index as usize],
+                r,
+                axis,
+                (lo, hi),
+                (first, last),
+                &mut boxes,
+            );
+        }
+        let mut right = [Aabb::EMPTY; SPATIAL_BINS];
+        let mut acc = Aabb::EMPTY;
+        for i in (1..SPATIAL_BINS).rev() {
+            acc = acc.union(boxes[i]);
+            right[i] = acc;
+        }
+        let (mut left, mut left_count, mut right_count) = (Aabb::EMPTY, 0u32, refs.len() as u32);
+        for split in 1..SPATIAL_BINS {
+            left = left.union(boxes[split - 1]);
+            left_count += entries[split - 1];
+            right_count -= exits[split - 1];
+            if left_count == 0 || right_count == 0 {
+                continue;
+            }
+            let cost = area(&left) * packets(left_count as usize, lanes)
+                + area(&right[split]) * packets(right_count as usize, lanes);
+            if best.as_ref().is_none_or(|b| cost < b.cost) {
+                best = Some(SpatialSplit {
+                    cost,
+                    axis,
+                    bin: split,
+                    duplicates: (left_count + right_count) as usize - refs.len(),
+                });
+            }
+        }
+    }
+    best
+}
+
+/// Splits `refs` by the plane of `split` (`bounds` the node's box): those below stay, those
+/// above are returned, and those across it are clipped into both.
+fn spatial_partition(
+    refs: &mut Vec<PrimRef>,
+    bounds: &Aabb,
+    triangles: &[[Vec3A; 3]],
+    split: &SpatialSplit,
+) -> Vec<PrimRef> {
+    let axis = split.axis;
+    let (lo, hi) = (bounds.min[axis], bounds.max[axis]);
+    let scale = SPATIAL_BINS as f32 / (hi - lo);
+    let plane = spatial_plane(lo, hi, split.bin);
+    let mut right = Vec::with_capacity(refs.len() / 2 + split.duplicates);
+    let mut left = Vec::with_capacity(refs.len() / 2 + split.duplicates);
+    for r in refs.drain(..) {
+        if spatial_bin(r.max[axis], lo, scale) < split.bin {
+            left.push(r);
+        } else if spatial_bin(r.min[axis], lo, scale) >= split.bin {
+            right.push(r);
+        } else {
+            let tri = &triangles[r.index as usize];
+            let below = clip(tri, &r, axis, (f32::NEG_INFINITY, plane));
+            let above = clip(tri, &r, axis, (plane, f32::INFINITY));
+            // A piece rounding left empty (the triangle only touches the plane) is dropped;
+            // its reference whole on the other side covers it.
+            match (below.is_empty(), above.is_empty()) {
+                (false, false) => {
+                    left.push(PrimRef {
+                        min: below.min,
+                        max: below.max,
+                        index: r.index,
+                    });
+                    right.push(PrimRef {
+                        min: above.min,
+                        max: above.max,
+                        index: r.index,
+                    });
+                }
+                (true, false) => right.push(r),
+                _ => left.push(r),
+            }
+        }
+    }
+    *refs = left;
+    right
+}
+
+/// Adds to `boxes[first..=last]` the boxes of the parts of triangle `tri` in each of those
+/// spatial bins of `[lo, hi]` on `axis`, within the reference's box `r`: for each bin, the
+/// triangle's cross-sections at the planes it lies between (worked out once for the two
+/// bins each plane bounds) and its vertices inside it; widened and bounded as [`clip`].
+fn chop(
+    tri: &[Vec3A; 3],
+    r: &PrimRef,
+    axis: usize,
+    (lo, hi): (f32, f32),
+    (first, last): (usize, usize),
+    boxes: &mut [Aabb; SPATIAL_BINS],
+) {
+    let on_axis = AXES[axis];
+    let t = tri.map(|v| v.to_array()[axis]);
+    // The cross-section at the plane below bin `bin`, for bins after the first.
+    let section = |bin: usize| {
+        let q = spatial_plane(lo, hi, bin);
+        let mut b = Aabb::EMPTY;
+        for i in 0..3 {
+            let (a, c) = (tri[i], tri[(i + 1) % 3]);
+            let (ta, tc) = (t[i], t[(i + 1) % 3]);
+            if ta == q {
+                b = b.grow(a);
+            } else if (ta < q && q < tc) || (tc < q && q < ta) {
+                let p = a + (c - a) * ((q - ta) / (tc - ta));
+                b = b.grow(Vec3A::select(on_axis, Vec3A::splat(q), p));
+            }
+        }
+        (q, b)
+    };
+    let (mut below, mut lower) = (f32::NEG_INFINITY, Aabb::EMPTY);
+    for (bin, into) in boxes.iter_mut().enumerate().take(last + 1).skip(first) {
+        let (above, upper) = if bin == last {
+            (f32::INFINITY, Aabb::EMPTY)
+        } else {
+            section(bin + 1)
+        };
+        let mut b = lower.union(upper);
+        for (v, &tv) in tri.iter().zip(&t) {
+            if below <= tv && tv <= above {
+                b = b.grow(*v);
+            }
+        }
+        *into = into.union(bounded(b, r, axis, (below, above)));
+        (below, lower) = (above, upper);
+    }
+}
+
+/// The box of the part of triangle `tri` between the planes `slab` on `axis`, within the
+/// reference's box `r` (the box of the part already clipped to): the vertices inside the
+/// slab and the points where the edges cross its planes. The crossings' other coordinates
+/// are rounded, so those are widened by 8ε of the coordinates' magnitude (the
+/// interpolation's error is below 6ε of it); the box stays exact on `axis`.
+fn clip(tri: &[Vec3A; 3], r: &PrimRef, axis: usize, (lo, hi): (f32, f32)) -> Aabb {
+    let mut b = Aabb::EMPTY;
+    for i in 0..3 {
+        let (a, c) = (tri[i], tri[(i + 1) % 3]);
+        let (ta, tc) = (a[axis], c[axis]);
+        if lo <= ta && ta <= hi {
+            b = b.grow(a);
+        }
+        for q in [lo, hi] {
+            if (ta < q && q < tc) || (tc < q && q < ta) {
+                let mut p = a + (c - a) * ((q - ta) / (tc - ta));
+                p[axis] = q;
+                b = b.grow(p);
+            }
+        }
+    }
+    bounded(b, r, axis, (lo, hi))
+}
+
+/// A clipped part's box `b` widened on the axes other than `axis` by 8ε of its
+/// coordinates' magnitude, then kept within the reference's box and the slab `[lo, hi]`.
+fn bounded(b: Aabb, r: &PrimRef, axis: usize, (lo, hi): (f32, f32)) -> Aabb {
+    if b.is_empty() {
+        return b;
+    }
+    // Crossings of edges longer than f32 holds (coordinates near ±3·10³⁸) are not finite:
+    // then the reference's own box, cut to the slab.
+    let b = if b.min.is_finite() && b.max.is_finite() {
+        b
+    } else {
+        r.bounds()
+    };
+    let on_axis = AXES[axis];
+    let pad = Vec3A::select(
+        on_axis,
+        Vec3A::ZERO,
+        b.min.abs().max(b.max.abs()) * (8.0 * f32::EPSILON),
+    );
+    Aabb {
+        min: (b.min - pad)
+            .max(r.min)
+            .max(Vec3A::select(on_axis, Vec3A::splat(lo), r.min)),
+        max: (b.max + pad)
+            .min(r.max)
+            .min(Vec3A::select(on_axis, Vec3A::splat(hi), r.max)),
+    }
+}
+
+/// Puts the references of an object split's left side first; returns how many there are.
 fn partition(refs: &mut [PrimRef], cbounds: &Aabb, axis: usize, split: usize) -> usize {
     let lo = cbounds.min[axis];
     let scale = BINS as f32 / (cbounds.max[axis] - lo);
@@ -415,8 +795,8 @@ fn partition(refs: &mut [PrimRef], cbounds: &Aabb, axis: usize, split: usize) ->
 }
 
 /// Splits at the median centroid along the widest axis (or by position when all centroids
-/// coincide).
-fn median_split(refs: &mut [PrimRef], extent: Vec3A) -> usize {
+/// coincide): keeps the lower half in `refs` and returns the upper.
+fn median_split(refs: &mut Vec<PrimRef>, extent: Vec3A) -> Vec<PrimRef> {
     let mid = refs.len() / 2;
     let axis = if extent.x >= extent.y && extent.x >= extent.z {
         0
@@ -428,7 +808,7 @@ fn median_split(refs: &mut [PrimRef], extent: Vec3A) -> usize {
     refs.select_nth_unstable_by(mid, |a, b| {
         a.centroid()[axis].total_cmp(&b.centroid()[axis])
     });
-    mid
+    refs.split_off(mid)
 }
 
 #[cfg(test)]
@@ -446,7 +826,7 @@ mod tests {
 
     /// The SAH cost of the wide tree below node `i`: [`NODE_COST`] times each node's box
     /// area, plus each leaf's packets times its box area.
-    fn wide_cost(nodes: &[Node], i: usize, lanes: usize) -> f32 {
+    fn wide_cost(nodes: &[Node], i: usize, lanes: usize) -> f64 {
         let node = &nodes[i];
         let mut bounds = Aabb::EMPTY;
         let mut cost = 0.0;
@@ -457,12 +837,12 @@ mod tests {
             }
             bounds = bounds.union(b);
             cost += if node.count[k] > 0 {
-                b.surface_area() * packets(node.count[k] as usize, lanes)
+                area(&b) * packets(node.count[k] as usize, lanes)
             } else {
                 wide_cost(nodes, node.child[k] as usize, lanes)
             };
         }
-        cost + NODE_COST * bounds.surface_area()
+        cost + NODE_COST * area(&bounds)
     }
 
     #[test]
@@ -492,7 +872,7 @@ mod tests {
             max: Vec3A::splat(0.5),
         });
         for lanes in [1, 4] {
-            let mut refs: Vec<PrimRef> = boxes
+            let refs: Vec<PrimRef> = boxes
                 .iter()
                 .enumerate()
                 .map(|(i, b)| PrimRef {
@@ -501,12 +881,17 @@ mod tests {
                     index: i as u32,
                 })
                 .collect();
-            let root = build_node(&mut refs, 0, 0, lanes);
+            let ctx = Context {
+                lanes,
+                triangles: None,
+                min_overlap: 0.0,
+            };
+            let root = build_node(refs, 0, 0, &ctx);
             let BuildNode::Inner { collapse, .. } = &root else {
                 panic!("3001 boxes make an inner root");
             };
             let optimum = collapse.cost[1];
-            let built = build(&boxes, lanes);
+            let built = build(&boxes, lanes, None);
             // The tree written is the one the table costs (the root as a wide node: it has
             // more primitives than a leaf holds).
             let cost = wide_cost(&built.nodes, 0, lanes);
@@ -534,6 +919,171 @@ mod tests {
                 .nodes
                 .iter()
                 .all(|n| n.count.iter().all(|&c| c as usize <= MAX_LEAF)));
+        }
+    }
+
+    /// Long thin triangles criss-crossing a unit cube (beams, planks), and small ones in
+    /// it: the case spatial splits are for.
+    fn slivers(state: &mut u64) -> Vec<[Vec3A; 3]> {
+        let mut point = || Vec3A::new(uniform(state), uniform(state), uniform(state));
+        let mut tris = Vec::new();
+        for i in 0..600 {
+            let a = point();
+            if i % 3 == 0 {
+                let (b, w) = (point(), 0.01 * (point() - 0.5));
+                tris.push([a, b, b + w]);
+            } else {
+                let (b, c) = (a + 0.02 * point(), a + 0.02 * point());
+                tris.push([a, b, c]);
+            }
+        }
+        tris
+    }
+
+    #[test]
+    fn spatial_splits_cover_every_triangle_and_cut_the_cost() {
+        let mut state = 5;
+        let tris = slivers(&mut state);
+        let bounds: Vec<Aabb> = tris
+            .iter()
+            .map(|[a, b, c]| Aabb {
+                min: a.min(*b).min(*c),
+                max: a.max(*b).max(*c),
+            })
+            .collect();
+        let lanes = 8;
+        let objects = build(&bounds, lanes, None);
+        let spatial = build(&bounds, lanes, Some(&tris));
+        // Every point of every triangle (vertices, edge points, interior points on a
+        // barycentric grid, within their own rounding of 10⁻⁶ m: the grid's points are
+        // rounded, the boxes' planes exact) is in the box of a leaf that holds the
+        // triangle, each leaf
+        // holds a triangle at most once, and the split pieces stay within the budget.
+        let mut boxes_of = vec![Vec::new(); tris.len()];
+        let mut refs = 0;
+        for node in &spatial.nodes {
+            for k in 0..WIDTH {
+                if node.count[k] == 0 || node.child_bounds(k).is_empty() {
+                    continue;
+                }
+                let start = node.child[k] as usize;
+                let mut prims = spatial.order[start..start + node.count[k] as usize].to_vec();
+                refs += prims.len();
+                prims.sort_unstable();
+                assert!(
+                    prims.windows(2).all(|w| w[0] != w[1]),
+                    "a triangle twice in a leaf"
+                );
+                for p in prims {
+                    boxes_of[p as usize].push(node.child_bounds(k));
+                }
+            }
+        }
+        assert!(refs > tris.len(), "no triangle was split");
+        assert!(refs <= tris.len() + (tris.len() as f32 * SPLIT_BUDGET) as usize);
+        let steps = 12;
+        for (i, [a, b, c]) in tris.iter().enumerate() {
+            for u in 0..=steps {
+                for v in 0..=steps - u {
+                    let (u, v) = (u as f32 / steps as f32, v as f32 / steps as f32);
+                    let p = *a + u * (*b - *a) + v * (*c - *a);
+                    assert!(
+                        boxes_of[i]
+                            .iter()
+                            .any(|bx| (bx.min - 1e-6).cmple(p).all()
+                                && (bx.max + 1e-6).cmpge(p).all()),
+                        "triangle {i}: point {p} in no leaf box"
+                    );
+                }
+            }
+        }
+        // The SAH cost the trees are built for (measured: 0.80 of the object splits').
+        let (with, without) = (
+            wide_cost(&spatial.nodes, 0, lanes),
+            wide_cost(&objects.nodes, 0, lanes),
+        );
+        assert!(with < 0.85 * without, "{with} vs {without}");
+    }
+
+    #[test]
+    fn pieces_of_triangles_near_the_float_range_stay_finite() {
+        // Slivers from −3·10³⁸ to +3·10³⁸ (their edges' lengths and boxes' areas overflow
+        // f32) among small triangles, with object splits only and with spatial ones: the
+        // build does not fail, every box is finite and every triangle in some leaf.
+        let mut state = 9;
+        let mut tris = slivers(&mut state);
+        for i in 0..40 {
+            let f = i as f32 / 40.0;
+            tris.push([
+                Vec3A::new(-3e38, f, 0.5),
+                Vec3A::new(3e38, f + 0.01, 0.5),
+                Vec3A::new(3e38, f, 0.6),
+            ]);
+        }
+        let bounds: Vec<Aabb> = tris
+            .iter()
+            .map(|[a, b, c]| Aabb {
+                min: a.min(*b).min(*c),
+                max: a.max(*b).max(*c),
+            })
+            .collect();
+        for triangles in [None, Some(&tris[..])] {
+            let built = build(&bounds, 8, triangles);
+            let mut seen = vec![false; tris.len()];
+            for node in &built.nodes {
+                for k in 0..WIDTH {
+                    let b = node.child_bounds(k);
+                    if b.is_empty() {
+                        continue;
+                    }
+                    assert!(b.min.is_finite() && b.max.is_finite(), "{b:?}");
+                    if node.count[k] == 0 {
+                        continue;
+                    }
+                    let start = node.child[k] as usize;
+                    for &p in &built.order[start..start + node.count[k] as usize] {
+                        seen[p as usize] = true;
+                    }
+                }
+            }
+            assert!(seen.iter().all(|&s| s), "a triangle in no leaf");
+        }
+    }
+
+    #[test]
+    fn clipped_pieces_are_the_parts_between_the_planes() {
+        // A right triangle in the z = 0 plane, (0, 0), (4, 0), (0, 4), cut at x = 1 and
+        // x = 3: between them its part spans y from 0 up to 4 − 1 = 3 (by hand).
+        let tri = [
+            Vec3A::ZERO,
+            Vec3A::new(4.0, 0.0, 0.0),
+            Vec3A::new(0.0, 4.0, 0.0),
+        ];
+        let whole = PrimRef {
+            min: Vec3A::ZERO,
+            max: Vec3A::new(4.0, 4.0, 0.0),
+            index: 0,
+        };
+        let piece = clip(&tri, &whole, 0, (1.0, 3.0));
+        assert_eq!(piece.min.x, 1.0);
+        assert_eq!(piece.max.x, 3.0);
+        assert!(piece.min.y <= 0.0 && piece.min.y > -1e-5, "{piece:?}");
+        assert!(piece.max.y >= 3.0 && piece.max.y < 3.0 + 1e-5, "{piece:?}");
+        assert_eq!((piece.min.z, piece.max.z), (0.0, 0.0));
+        // The four spatial bins of [0, 4] on x: [0, 1], [1, 2], [2, 3], [3, 4], the part in
+        // each up to y = 4 − x at its left plane.
+        let mut boxes = [Aabb::EMPTY; SPATIAL_BINS];
+        let scale = SPATIAL_BINS as f32 / 4.0;
+        let (first, last) = (spatial_bin(0.0, 0.0, scale), spatial_bin(4.0, 0.0, scale));
+        chop(&tri, &whole, 0, (0.0, 4.0), (first, last), &mut boxes);
+        for (bin, b) in boxes.iter().enumerate() {
+            let (lo, hi) = (
+                spatial_plane(0.0, 4.0, bin),
+                spatial_plane(0.0, 4.0, bin + 1),
+            );
+            assert_eq!((b.min.x, b.max.x), (lo, hi), "bin {bin}");
+            assert!((b.max.y - (4.0 - lo)).abs() < 1e-5, "bin {bin}: {b:?}");
+            assert!(b.min.y <= 0.0, "bin {bin}: {b:?}");
         }
     }
 }

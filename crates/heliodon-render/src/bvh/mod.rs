@@ -8,6 +8,9 @@
 //! at a multiple of the `lanes` given to [`Bvh::build`], so a caller can store a leaf's
 //! primitives as packets of `lanes` and test a whole packet at once.
 //!
+//! Over triangles ([`Bvh::build_triangles`]) the binary tree also splits nodes by planes
+//! where boxes would overlap much (spatial splits, `bvh/build.rs`).
+//!
 //! The binary SAH tree is collapsed into an 8-wide one (Wald, Benthin & Boulos 2008,
 //! "Getting Rid of Packets – Efficient SIMD Single-Ray Traversal using Multi-branching
 //! BVHs", IEEE Symposium on Interactive Ray Tracing, §3; eight wide as Embree's BVH8, Woop
@@ -686,7 +689,27 @@ impl Bvh {
     /// of `lanes` (≥ 1) in the primitive order. Empty or non-finite boxes are left out
     /// (they appear in no leaf).
     pub fn build(bounds: &[Aabb], lanes: usize) -> Self {
-        let b = build::build(bounds, lanes.max(1));
+        Self::from_built(build::build(bounds, lanes.max(1), None))
+    }
+
+    /// [`Bvh::build`] over triangles (vertices in metres), with spatial splits as well
+    /// (Stich et al. 2009): where the boxes of a node's two halves would overlap much, as
+    /// around long thin triangles, the node may instead be split by a plane, the triangles
+    /// across it clipped into both halves. A triangle may then be in more than one leaf of
+    /// [`Bvh::primitive_order`] (up to a quarter more entries in all, and once in a
+    /// leaf); degenerate or non-finite ones are in none.
+    pub fn build_triangles(triangles: &[[Vec3A; 3]], lanes: usize) -> Self {
+        let bounds: Vec<Aabb> = triangles
+            .iter()
+            .map(|[a, b, c]| Aabb {
+                min: a.min(*b).min(*c),
+                max: a.max(*b).max(*c),
+            })
+            .collect();
+        Self::from_built(build::build(&bounds, lanes.max(1), Some(triangles)))
+    }
+
+    fn from_built(b: build::Built) -> Self {
         let mut bvh = Self {
             nodes: b.nodes,
             order: b.order,
@@ -1052,8 +1075,8 @@ impl Bvh {
 }
 
 /// Asks the cache for the five lines from `lines` on (an address only, never read: a
-/// prefetch does not fault): all of a leaf's first triangle packet (288 bytes from 0 or 32
-/// bytes into a line), or a node's four (256 bytes from a line's start) and the line after.
+/// prefetch does not fault): all of a leaf's first triangle packet (320 bytes, five whole
+/// lines), or a node's four (256 bytes from a line's start) and the line after.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn prefetch_lines(v3: pulp::x86::V3, lines: *const i8) {
@@ -1652,6 +1675,32 @@ mod tests {
         }
         // Most rays start near the sphere and the slivers: a test that hits little tests little.
         assert!(hits > n / 3, "{hits} of {n}");
+    }
+
+    #[test]
+    fn a_triangle_in_two_leaves_reports_its_first_slot() {
+        // Spatial splits put some of the test mesh's slivers in more than one leaf; each
+        // copy's packet id is the first slot holding the triangle, the one its hits report
+        // whichever copy a ray meets first (so packets and single rays agree).
+        use crate::geometry::triangle::LANES;
+        let mut rng = Rng(5);
+        let scene = crate::SceneGeometry::new(vec![crate::Shape::Mesh(test_mesh(&mut rng))])
+            .expect("scene builds");
+        let mut first = std::collections::HashMap::new();
+        let mut copies = 0;
+        for (k, &i) in scene.triangle_bvh.primitive_order().iter().enumerate() {
+            if i == Bvh::PADDING {
+                continue;
+            }
+            let f = *first.entry(i).or_insert(k);
+            copies += usize::from(f != k);
+            assert_eq!(
+                scene.packets[k / LANES].id(k % LANES) as usize,
+                f,
+                "slot {k}"
+            );
+        }
+        assert!(copies > 0, "no triangle in two leaves");
     }
 
     #[test]

@@ -30,25 +30,45 @@ const HALF: usize = LANES / 2;
 
 /// Up to eight triangles as a structure of arrays, `v[vertex][axis]` with lane `i` for
 /// triangle `i`, m, so that [`PacketTest::intersect8`] tests them with 8-wide (or two
-/// sets of 4-wide) operations. Unused lanes hold zeros and are masked off by the caller.
+/// sets of 4-wide) operations, and an id per triangle that the caller gives (the scene's:
+/// the slot its hits report). Unused lanes hold zeros and are masked off by the caller.
+/// 320 bytes, five whole cache lines.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[repr(C, align(32))]
+#[repr(C, align(64))]
 pub(crate) struct TrianglePacket {
     v: [[[f32; LANES]; 3]; 3],
+    ids: [u32; LANES],
 }
 
 impl TrianglePacket {
-    /// Packs up to [`LANES`] triangles `[p0, p1, p2]` (further ones are ignored).
+    /// Packs up to [`LANES`] triangles `[p0, p1, p2]` (further ones are ignored), with ids
+    /// 0, 1, 2, ….
+    #[cfg(test)]
     pub fn new(tris: &[[Vec3A; 3]]) -> Self {
+        let with: Vec<([Vec3A; 3], u32)> = (0..).zip(tris).map(|(i, t)| (*t, i)).collect();
+        Self::with_ids(&with)
+    }
+
+    /// Packs up to [`LANES`] triangles `[p0, p1, p2]` with their ids (further ones are
+    /// ignored).
+    pub fn with_ids(tris: &[([Vec3A; 3], u32)]) -> Self {
         let mut v = [[[0.0; LANES]; 3]; 3];
-        for (lane, tri) in tris.iter().take(LANES).enumerate() {
+        let mut ids = [0; LANES];
+        for (lane, (tri, id)) in tris.iter().take(LANES).enumerate() {
             for (vertex, p) in tri.iter().enumerate() {
                 for (axis, plane) in v[vertex].iter_mut().enumerate() {
                     plane[lane] = p[axis];
                 }
             }
+            ids[lane] = *id;
         }
-        Self { v }
+        Self { v, ids }
+    }
+
+    /// The id of the triangle in `lane`.
+    #[inline(always)]
+    pub fn id(&self, lane: usize) -> u32 {
+        self.ids[lane & (LANES - 1)]
     }
 
     /// Coordinate `axis` of vertex `vertex` of the triangle in `lane`, m.

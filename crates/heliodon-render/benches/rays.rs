@@ -1,8 +1,10 @@
-//! Ray throughput of the geometry core on the Stanford bunny (3.7k and 100k triangles),
-//! beside Mitsuba 3's Embree on the same rays in the same run.
+//! Ray throughput of the geometry core on the Stanford bunny (3.7k and 100k triangles) and
+//! on a hall around the 3.7k one (planks, a space frame of thin struts, a pitched roof of
+//! big quads, a lamp post: [`hall`]), beside Mitsuba 3's Embree on the same rays in the
+//! same run.
 //!
 //! `cargo bench -p heliodon-render --bench rays` prints the BVH build time of the 100k
-//! bunny, then per bunny a table of M rays/s for primary rays (1024² pinhole camera) and
+//! bunny, then per scene a table of M rays/s for primary rays (1024² pinhole camera) and
 //! random rays (2²⁰, from random points on the bounding sphere to random points inside
 //! it), nearest hit and any hit, on the rayon pool's threads (`RAYON_NUM_THREADS`; 2 on the
 //! project's machine) and on one; on the pool's threads also in packets of eight consecutive
@@ -293,7 +295,11 @@ callgrind_passes!(
     callgrind_pass_3k_primary_nearest,
     callgrind_pass_3k_primary_any,
     callgrind_pass_3k_random_nearest,
-    callgrind_pass_3k_random_any
+    callgrind_pass_3k_random_any,
+    callgrind_pass_hall_primary_nearest,
+    callgrind_pass_hall_primary_any,
+    callgrind_pass_hall_random_nearest,
+    callgrind_pass_hall_random_any
 );
 
 /// The callgrind mode's batch: single rays, or packets with `HELIODON_RAYS_BATCH=packets`.
@@ -320,6 +326,11 @@ fn callgrind_mesh(name: &str, scene: &SceneGeometry, primary: &[Ray], random: &[
         callgrind_pass_100k_primary_any(scene, &primary, a);
         callgrind_pass_100k_random_nearest(scene, random, n);
         callgrind_pass_100k_random_any(scene, random, a);
+    } else if name.contains("hall") {
+        callgrind_pass_hall_primary_nearest(scene, &primary, n);
+        callgrind_pass_hall_primary_any(scene, &primary, a);
+        callgrind_pass_hall_random_nearest(scene, random, n);
+        callgrind_pass_hall_random_any(scene, random, a);
     } else {
         callgrind_pass_3k_primary_nearest(scene, &primary, n);
         callgrind_pass_3k_primary_any(scene, &primary, a);
@@ -328,7 +339,94 @@ fn callgrind_mesh(name: &str, scene: &SceneGeometry, primary: &[Ray], random: &[
     }
 }
 
-fn bench_mesh(name: &str, m: TriangleMesh, peer: &mut Option<Peer>, dir: &Path) {
+/// The 3.7k bunny in a hall, written to `dir` as an OBJ file (both renderers load it from
+/// there): a floor of planks and two walls of boards, a space-frame roof (two grids of
+/// chords, their nodes joined by diagonal struts: long thin triangles across all three
+/// axes, whose boxes are mostly empty space and overlap their neighbours', which spatial
+/// splits cut down) under a pitched roof of two big quads (whose boxes hold the whole
+/// frame), and a lamp post of 16 slivers beside the bunny. Returns its path.
+fn hall(bunny: &TriangleMesh, dir: &Path) -> std::io::Result<PathBuf> {
+    let b = bunny.bounds();
+    let (c, r) = (b.centre(), 0.5 * b.extent().length());
+    let s = 2.0 * r;
+    let floor = b.min.y;
+    let mut p: Vec<Vec3A> = bunny.positions().to_vec();
+    let mut idx: Vec<[u32; 3]> = bunny.indices().to_vec();
+    let mut quad = |a: Vec3A, u: Vec3A, v: Vec3A| {
+        let k = p.len() as u32;
+        p.extend([a, a + u, a + u + v, a + v]);
+        idx.push([k, k + 1, k + 2]);
+        idx.push([k, k + 2, k + 3]);
+    };
+    let corner = Vec3A::new(c.x - s, floor, c.z - s);
+    let (x, y, z) = (Vec3A::X * 2.0 * s, Vec3A::Y * 2.0 * s, Vec3A::Z * 2.0 * s);
+    for i in 0..64 {
+        let f = i as f32 / 64.0;
+        quad(corner + f * z, x, z / 64.0);
+        quad(corner + f * x, x / 64.0, y);
+        quad(corner + f * z, y, z / 64.0);
+    }
+    // A member from a to b: two crossed strips of width w.
+    let width = 0.01 * s;
+    let mut member = |a: Vec3A, b: Vec3A| {
+        let d = b - a;
+        let u = d.any_orthonormal_vector() * width;
+        let v = d.normalize().cross(u);
+        quad(a - 0.5 * u, d, u);
+        quad(a - 0.5 * v, d, v);
+    };
+    // The space frame: a top grid of 12 × 12 cells at the walls' top, and a bottom grid
+    // 0.7 cells lower, offset by half a cell, each bottom node strutted to the four top
+    // nodes around it.
+    let cells = 12;
+    let cell = 2.0 * s / cells as f32;
+    let top = |i: usize, k: usize| corner + y + Vec3A::new(i as f32 * cell, 0.0, k as f32 * cell);
+    let bottom = |i: usize, k: usize| top(i, k) + Vec3A::new(0.5 * cell, -0.7 * cell, 0.5 * cell);
+    for i in 0..=cells {
+        for k in 0..=cells {
+            if i < cells {
+                member(top(i, k), top(i + 1, k));
+            }
+            if k < cells {
+                member(top(i, k), top(i, k + 1));
+            }
+            if i < cells && k < cells {
+                if i + 1 < cells {
+                    member(bottom(i, k), bottom(i + 1, k));
+                }
+                if k + 1 < cells {
+                    member(bottom(i, k), bottom(i, k + 1));
+                }
+                for (di, dk) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    member(bottom(i, k), top(i + di, k + dk));
+                }
+            }
+        }
+    }
+    // A pitched roof over it all, two big quads rising from the walls' top to a ridge.
+    let eaves = corner + y + 0.5 * Vec3A::Y * cell;
+    let ridge = 0.5 * z + 0.4 * y;
+    quad(eaves, x, ridge);
+    quad(eaves + z, x, ridge - z);
+    let post = c + Vec3A::new(0.7 * r, floor - c.y, 0.2 * r);
+    for i in 0..16 {
+        let angle = |k: u32| std::f32::consts::TAU * k as f32 / 16.0;
+        let at = |k: u32| post + 0.02 * s * Vec3A::new(angle(k).cos(), 0.0, angle(k).sin());
+        quad(at(i), at(i + 1) - at(i), 0.75 * y);
+    }
+    let path = dir.join("hall.obj");
+    let mut text = String::new();
+    for v in &p {
+        text += &format!("v {} {} {}\n", v.x, v.y, v.z);
+    }
+    for [a, b, c] in &idx {
+        text += &format!("f {} {} {}\n", a + 1, b + 1, c + 1);
+    }
+    std::fs::write(&path, text)?;
+    Ok(path)
+}
+
+fn bench_mesh(name: &str, path: &Path, m: TriangleMesh, peer: &mut Option<Peer>, dir: &Path) {
     let b = m.bounds();
     let (c, r) = (b.centre(), 0.5 * b.extent().length());
     let mut scene = SceneGeometry::new(vec![Shape::Mesh(m)]).expect("scene builds");
@@ -367,7 +465,7 @@ fn bench_mesh(name: &str, m: TriangleMesh, peer: &mut Option<Peer>, dir: &Path) 
     for (label, rays) in [("primary 1024²", &primary), ("random 2²⁰", &random)] {
         let mut peer_hits = None;
         if let Some(p) = peer.as_mut() {
-            peer_hits = p.load(&mesh_path(name), rays, dir);
+            peer_hits = p.load(path, rays, dir);
             if peer_hits.is_none() {
                 println!("Mitsuba peer failed to load the rays; going on without it");
                 *peer = None;
@@ -447,8 +545,13 @@ fn main() {
     if std::env::var_os("HELIODON_RAYS_CALLGRIND").is_some() {
         for name in ["bunny_100k.ply", "bunny.obj"] {
             if let Some(m) = load(name) {
-                bench_mesh(name, m, &mut None, dir.path());
+                bench_mesh(name, &mesh_path(name), m, &mut None, dir.path());
             }
+        }
+        if let Some(m) = load("bunny.obj") {
+            let hall_path = hall(&m, dir.path()).expect("hall written");
+            let m = load_mesh(&hall_path, &MeshLimits::default()).expect("hall loads");
+            bench_mesh("hall", &hall_path, m, &mut None, dir.path());
         }
         return;
     }
@@ -467,9 +570,19 @@ fn main() {
             m.triangle_count(),
             best * 1e3
         );
-        bench_mesh("bunny_100k.ply", m, &mut peer, dir.path());
+        let name = "bunny_100k.ply";
+        bench_mesh(name, &mesh_path(name), m, &mut peer, dir.path());
     }
     if let Some(m) = load("bunny.obj") {
-        bench_mesh("bunny.obj", m, &mut peer, dir.path());
+        bench_mesh(
+            "bunny.obj",
+            &mesh_path("bunny.obj"),
+            m.clone(),
+            &mut peer,
+            dir.path(),
+        );
+        let hall_path = hall(&m, dir.path()).expect("hall written");
+        let m = load_mesh(&hall_path, &MeshLimits::default()).expect("hall loads");
+        bench_mesh("hall", &hall_path, m, &mut peer, dir.path());
     }
 }

@@ -15,10 +15,10 @@
 //! split wins, a triangle across its plane going to both sides as the boxes of its two
 //! parts. The references added are capped at [`SPLIT_BUDGET`] of the triangles, shared
 //! down the tree in proportion to the children's references, so the build stays
-//! deterministic. Measured on the 100 k bunny: 5 % more references and 2.7× the build time
-//! (70 → 190 ms for the whole scene, 2 threads), for no change in its ray rates; a house
-//! with a pitched roof of big tilted triangles over the bunny traces 5 % faster, and long
-//! beams across a scene 1.2–1.6× (see docs/render.md).
+//! deterministic. Measured on the 100 k bunny: 5 % more references and 3.3× the build time
+//! (about 50 → 176 ms for the whole scene, 2 threads), for no change in its ray rates; a
+//! house with a pitched roof of big tilted triangles over the bunny traces 5 % faster, and
+//! long beams across a scene 1.2–1.6× (see docs/render.md).
 //!
 //! The binary tree is then collapsed into the 8-wide one by the SAH-optimal dynamic
 //! programme of Ylitie, Karras & Laine 2017, "Efficient Incoherent Ray Traversal on GPUs

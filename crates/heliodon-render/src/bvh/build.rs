@@ -1006,6 +1006,33 @@ mod tests {
     }
 
     #[test]
+    fn the_tree_does_not_depend_on_the_threads() {
+        // 12 000 slivers and small triangles, more than PARALLEL_MIN, so that subtrees
+        // build in parallel (and the split budget is shared between them): one thread and
+        // four build the same nodes and primitive order.
+        let mut state = 13;
+        let tris: Vec<[Vec3A; 3]> = (0..20).flat_map(|_| slivers(&mut state)).collect();
+        assert!(tris.len() > 2 * PARALLEL_MIN);
+        let bounds: Vec<Aabb> = tris
+            .iter()
+            .map(|[a, b, c]| Aabb {
+                min: a.min(*b).min(*c),
+                max: a.max(*b).max(*c),
+            })
+            .collect();
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("thread pool");
+            pool.install(|| build(&bounds, 8, Some(&tris)))
+        };
+        let (one, four) = (on(1), on(4));
+        assert_eq!(one.order, four.order);
+        assert!(one.nodes == four.nodes);
+    }
+
+    #[test]
     fn pieces_of_triangles_near_the_float_range_stay_finite() {
         // Slivers from −3·10³⁸ to +3·10³⁸ (their edges' lengths and boxes' areas overflow
         // f32) among small triangles, with object splits only and with spatial ones: the

@@ -174,6 +174,17 @@ struct Context<'a> {
     min_overlap: f64,
 }
 
+/// The boxes of triangles `[p0, p1, p2]`, m.
+pub(super) fn triangle_bounds(triangles: &[[Vec3A; 3]]) -> Vec<Aabb> {
+    triangles
+        .iter()
+        .map(|[a, b, c]| Aabb {
+            min: a.min(*b).min(*c),
+            max: a.max(*b).max(*c),
+        })
+        .collect()
+}
+
 /// Builds the binary SAH tree, collapses it to 8-wide nodes (children of a node stored in
 /// one node, root at 0) and lays the leaves out in depth-first order, each starting at a
 /// multiple of `lanes`. Boxes that are empty or not finite are left out. With `triangles`
@@ -334,12 +345,6 @@ fn subtree_prims(node: &BuildNode, out: &mut Vec<u32>) {
     }
 }
 
-#[derive(Clone, Copy)]
-struct Bin {
-    bounds: Aabb,
-    count: u32,
-}
-
 /// The binary subtree over `refs`, at `depth`, allowed `budget` more references than it
 /// has (made by spatial splits).
 fn build_node(mut refs: Vec<PrimRef>, depth: usize, budget: usize, ctx: &Context) -> BuildNode {
@@ -457,6 +462,58 @@ fn packets(n: usize, lanes: usize) -> f64 {
     n.div_ceil(lanes) as f64
 }
 
+/// The best plane of one axis's bins: the one of least SAH cost
+/// `A_L ⌈N_L / lanes⌉ + A_R ⌈N_R / lanes⌉` (packet tests times m²), where the references
+/// left of the plane between bins `bin − 1` and `bin` are those that enter a bin below it
+/// (`entries`) and those right of it those that leave a bin above it (`exits`), of `total`.
+struct Sweep {
+    cost: f64,
+    bin: usize,
+    left: Aabb,
+    right: Aabb,
+    left_count: usize,
+    right_count: usize,
+}
+
+fn sweep<const N: usize>(
+    boxes: &[Aabb; N],
+    entries: &[u32; N],
+    exits: &[u32; N],
+    total: usize,
+    lanes: usize,
+) -> Option<Sweep> {
+    // The boxes right of each plane, swept from the right; then the planes from the left.
+    let mut right = [Aabb::EMPTY; N];
+    let mut acc = Aabb::EMPTY;
+    for i in (1..N).rev() {
+        acc = acc.union(boxes[i]);
+        right[i] = acc;
+    }
+    let mut best: Option<Sweep> = None;
+    let (mut left, mut left_count, mut right_count) = (Aabb::EMPTY, 0, total);
+    for bin in 1..N {
+        left = left.union(boxes[bin - 1]);
+        left_count += entries[bin - 1] as usize;
+        right_count -= exits[bin - 1] as usize;
+        if left_count == 0 || right_count == 0 {
+            continue;
+        }
+        let cost = area(&left) * packets(left_count, lanes)
+            + area(&right[bin]) * packets(right_count, lanes);
+        if best.as_ref().is_none_or(|b| cost < b.cost) {
+            best = Some(Sweep {
+                cost,
+                bin,
+                left,
+                right: right[bin],
+                left_count,
+                right_count,
+            });
+        }
+    }
+    best
+}
+
 /// An object split: the references whose centroids fall in bins below `bin` of `axis`
 /// (of [`BINS`] over the centroids' box) go left.
 struct ObjectSplit {
@@ -478,7 +535,7 @@ impl ObjectSplit {
     }
 }
 
-/// The object split of least SAH cost `A_L ⌈N_L / lanes⌉ + A_R ⌈N_R / lanes⌉`, if any.
+/// The object split of least SAH cost ([`sweep`]) over the three axes, if any.
 fn best_split(refs: &[PrimRef], cbounds: &Aabb, lanes: usize) -> Option<ObjectSplit> {
     let mut best: Option<ObjectSplit> = None;
     for axis in 0..3 {
@@ -488,40 +545,22 @@ fn best_split(refs: &[PrimRef], cbounds: &Aabb, lanes: usize) -> Option<ObjectSp
             continue;
         }
         let scale = BINS as f32 / ext;
-        let mut bins = [Bin {
-            bounds: Aabb::EMPTY,
-            count: 0,
-        }; BINS];
+        let mut boxes = [Aabb::EMPTY; BINS];
+        let mut counts = [0u32; BINS];
         for r in refs {
-            let b = &mut bins[bin_of(r.centroid()[axis], lo, scale)];
-            b.bounds = b.bounds.union(r.bounds());
-            b.count += 1;
+            let bin = bin_of(r.centroid()[axis], lo, scale);
+            boxes[bin] = boxes[bin].union(r.bounds());
+            counts[bin] += 1;
         }
-        // Sweep from the right, then from the left.
-        let mut right = [Aabb::EMPTY; BINS];
-        let mut acc = Aabb::EMPTY;
-        for i in (1..BINS).rev() {
-            acc = acc.union(bins[i].bounds);
-            right[i] = acc;
-        }
-        let mut left = Aabb::EMPTY;
-        let mut left_count = 0u32;
-        for split in 1..BINS {
-            left = left.union(bins[split - 1].bounds);
-            left_count += bins[split - 1].count;
-            let right_count = refs.len() as u32 - left_count;
-            if left_count == 0 || right_count == 0 {
-                continue;
-            }
-            let cost = area(&left) * packets(left_count as usize, lanes)
-                + area(&right[split]) * packets(right_count as usize, lanes);
-            if best.as_ref().is_none_or(|b| cost < b.cost) {
+        // Each reference enters and leaves the bin of its centroid.
+        if let Some(s) = sweep(&boxes, &counts, &counts, refs.len(), lanes) {
+            if best.as_ref().is_none_or(|b| s.cost < b.cost) {
                 best = Some(ObjectSplit {
-                    cost,
+                    cost: s.cost,
                     axis,
-                    bin: split,
-                    left,
-                    right: right[split],
+                    bin: s.bin,
+                    left: s.left,
+                    right: s.right,
                 });
             }
         }
@@ -600,28 +639,13 @@ fn best_spatial_split(
                 &mut boxes,
             );
         }
-        let mut right = [Aabb::EMPTY; SPATIAL_BINS];
-        let mut acc = Aabb::EMPTY;
-        for i in (1..SPATIAL_BINS).rev() {
-            acc = acc.union(boxes[i]);
-            right[i] = acc;
-        }
-        let (mut left, mut left_count, mut right_count) = (Aabb::EMPTY, 0u32, refs.len() as u32);
-        for split in 1..SPATIAL_BINS {
-            left = left.union(boxes[split - 1]);
-            left_count += entries[split - 1];
-            right_count -= exits[split - 1];
-            if left_count == 0 || right_count == 0 {
-                continue;
-            }
-            let cost = area(&left) * packets(left_count as usize, lanes)
-                + area(&right[split]) * packets(right_count as usize, lanes);
-            if best.as_ref().is_none_or(|b| cost < b.cost) {
+        if let Some(s) = sweep(&boxes, &entries, &exits, refs.len(), lanes) {
+            if best.as_ref().is_none_or(|b| s.cost < b.cost) {
                 best = Some(SpatialSplit {
-                    cost,
+                    cost: s.cost,
                     axis,
-                    bin: split,
-                    duplicates: (left_count + right_count) as usize - refs.len(),
+                    bin: s.bin,
+                    duplicates: s.left_count + s.right_count - refs.len(),
                 });
             }
         }
@@ -944,13 +968,7 @@ mod tests {
     fn spatial_splits_cover_every_triangle_and_cut_the_cost() {
         let mut state = 5;
         let tris = slivers(&mut state);
-        let bounds: Vec<Aabb> = tris
-            .iter()
-            .map(|[a, b, c]| Aabb {
-                min: a.min(*b).min(*c),
-                max: a.max(*b).max(*c),
-            })
-            .collect();
+        let bounds = triangle_bounds(&tris);
         let lanes = 8;
         let objects = build(&bounds, lanes, None);
         let spatial = build(&bounds, lanes, Some(&tris));
@@ -1013,13 +1031,7 @@ mod tests {
         let mut state = 13;
         let tris: Vec<[Vec3A; 3]> = (0..20).flat_map(|_| slivers(&mut state)).collect();
         assert!(tris.len() > 2 * PARALLEL_MIN);
-        let bounds: Vec<Aabb> = tris
-            .iter()
-            .map(|[a, b, c]| Aabb {
-                min: a.min(*b).min(*c),
-                max: a.max(*b).max(*c),
-            })
-            .collect();
+        let bounds = triangle_bounds(&tris);
         let on = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -1047,13 +1059,7 @@ mod tests {
                 Vec3A::new(3e38, f, 0.6),
             ]);
         }
-        let bounds: Vec<Aabb> = tris
-            .iter()
-            .map(|[a, b, c]| Aabb {
-                min: a.min(*b).min(*c),
-                max: a.max(*b).max(*c),
-            })
-            .collect();
+        let bounds = triangle_bounds(&tris);
         for triangles in [None, Some(&tris[..])] {
             let built = build(&bounds, 8, triangles);
             let mut seen = vec![false; tris.len()];

@@ -699,13 +699,7 @@ impl Bvh {
     /// [`Bvh::primitive_order`] (up to a quarter more entries in all, and once in a
     /// leaf); degenerate or non-finite ones are in none.
     pub fn build_triangles(triangles: &[[Vec3A; 3]], lanes: usize) -> Self {
-        let bounds: Vec<Aabb> = triangles
-            .iter()
-            .map(|[a, b, c]| Aabb {
-                min: a.min(*b).min(*c),
-                max: a.max(*b).max(*c),
-            })
-            .collect();
+        let bounds = build::triangle_bounds(triangles);
         Self::from_built(build::build(&bounds, lanes.max(1), Some(triangles)))
     }
 

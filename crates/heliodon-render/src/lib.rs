@@ -71,7 +71,8 @@ pub enum Shape {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SceneError {
     /// More shapes or triangles than a `u32` id can address (for triangles: more than
-    /// `u32::MAX / 8`, as each may take up to eight padded packet slots).
+    /// about `u32::MAX / 10`, as each may be in up to 1¼ leaf entries on average, each taking
+    /// up to eight padded packet slots).
     #[error("{what}: {count} exceeds the u32 id range")]
     TooMany {
         /// `"shapes"` or `"triangles"`.
@@ -156,8 +157,9 @@ impl SceneGeometry {
                 Shape::Sphere(s) => spheres.push((*s, shape_id as u32)),
             }
         }
-        // Leaves padded to whole packets take up to LANES slots per triangle; slots are u32.
-        if tris.len() > u32::MAX as usize / LANES {
+        // Leaves padded to whole packets take up to LANES slots per leaf entry (spatial splits
+        // put some triangles in more than one leaf); slots are u32.
+        if bvh::max_references(tris.len()).saturating_mul(LANES) > u32::MAX as usize {
             return Err(SceneError::TooMany {
                 what: "triangles",
                 count: tris.len(),

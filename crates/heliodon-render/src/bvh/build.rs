@@ -174,6 +174,11 @@ struct Context<'a> {
     min_overlap: f64,
 }
 
+/// Most leaf entries a build over `n` triangles makes: `n` and the spatial splits' budget.
+pub(crate) fn max_references(n: usize) -> usize {
+    n + (n as f32 * SPLIT_BUDGET) as usize
+}
+
 /// The boxes of triangles `[p0, p1, p2]`, m.
 pub(super) fn triangle_bounds(triangles: &[[Vec3A; 3]]) -> Vec<Aabb> {
     triangles
@@ -216,7 +221,7 @@ pub(super) fn build(bounds: &[Aabb], lanes: usize, triangles: Option<&[[Vec3A; 3
         min_overlap: SPATIAL_ALPHA * area(&all),
     };
     let budget = if triangles.is_some() {
-        (refs.len() as f32 * SPLIT_BUDGET) as usize
+        max_references(refs.len()) - refs.len()
     } else {
         0
     };
@@ -302,16 +307,11 @@ fn emit_children(kids: &[&BuildNode], slot: usize, lanes: usize, out: &mut Built
             } if collapse.as_leaf => {
                 // Its primitives once each: one split across the subtree's planes is in
                 // more than one of its leaves.
-                subtree_prims(kid, &mut out.order);
-                out.order[first..].sort_unstable();
-                let mut unique = first;
-                for k in first..out.order.len() {
-                    if k == first || out.order[k] != out.order[unique - 1] {
-                        out.order[unique] = out.order[k];
-                        unique += 1;
-                    }
-                }
-                out.order.truncate(unique);
+                let mut prims = Vec::with_capacity(MAX_LEAF);
+                subtree_prims(kid, &mut prims);
+                prims.sort_unstable();
+                prims.dedup();
+                out.order.extend_from_slice(&prims);
                 bounds
             }
             BuildNode::Inner {
@@ -998,7 +998,7 @@ mod tests {
             }
         }
         assert!(refs > tris.len(), "no triangle was split");
-        assert!(refs <= tris.len() + (tris.len() as f32 * SPLIT_BUDGET) as usize);
+        assert!(refs <= max_references(tris.len()));
         let steps = 12;
         for (i, [a, b, c]) in tris.iter().enumerate() {
             for u in 0..=steps {

@@ -32,6 +32,7 @@
 //! than the cache stepping in turn with prefetching (`Bvh::traverse_interleaved`).
 
 mod build;
+pub(crate) use build::max_references;
 pub(crate) mod isa;
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod packet;

@@ -712,37 +712,19 @@ fn chop(
     (first, last): (usize, usize),
     boxes: &mut [Aabb; SPATIAL_BINS],
 ) {
-    let on_axis = AXES[axis];
-    let t = tri.map(|v| v.to_array()[axis]);
-    // The cross-section at the plane below bin `bin`, for bins after the first.
-    let section = |bin: usize| {
-        let q = spatial_plane(lo, hi, bin);
-        let mut b = Aabb::EMPTY;
-        for i in 0..3 {
-            let (a, c) = (tri[i], tri[(i + 1) % 3]);
-            let (ta, tc) = (t[i], t[(i + 1) % 3]);
-            if ta == q {
-                b = b.grow(a);
-            } else if (ta < q && q < tc) || (tc < q && q < ta) {
-                let p = a + (c - a) * ((q - ta) / (tc - ta));
-                b = b.grow(Vec3A::select(on_axis, Vec3A::splat(q), p));
-            }
-        }
-        (q, b)
-    };
+    let t = axis_coordinates(tri, axis);
     let (mut below, mut lower) = (f32::NEG_INFINITY, Aabb::EMPTY);
     for (bin, into) in boxes.iter_mut().enumerate().take(last + 1).skip(first) {
+        // The cross-section at the plane above, shared with the next bin.
         let (above, upper) = if bin == last {
             (f32::INFINITY, Aabb::EMPTY)
         } else {
-            section(bin + 1)
+            let q = spatial_plane(lo, hi, bin + 1);
+            (q, section(tri, &t, axis, q))
         };
-        let mut b = lower.union(upper);
-        for (v, &tv) in tri.iter().zip(&t) {
-            if below <= tv && tv <= above {
-                b = b.grow(*v);
-            }
-        }
+        let b = lower
+            .union(upper)
+            .union(vertices_between(tri, &t, (below, above)));
         *into = into.union(bounded(b, r, axis, (below, above)));
         (below, lower) = (above, upper);
     }
@@ -750,30 +732,50 @@ fn chop(
 
 /// The box of the part of triangle `tri` between the planes `slab` on `axis`, within the
 /// reference's box `r` (the box of the part already clipped to): the vertices inside the
-/// slab and the points where the edges cross its planes. The crossings' other coordinates
-/// are rounded, so those are widened by 8ε of the coordinates' magnitude (the
-/// interpolation's error is below 6ε of it); the box stays exact on `axis`.
+/// slab and the points where the edges cross its planes, [`bounded`].
 fn clip(tri: &[Vec3A; 3], r: &PrimRef, axis: usize, (lo, hi): (f32, f32)) -> Aabb {
-    let mut b = Aabb::EMPTY;
-    for i in 0..3 {
-        let (a, c) = (tri[i], tri[(i + 1) % 3]);
-        let (ta, tc) = (a[axis], c[axis]);
-        if lo <= ta && ta <= hi {
-            b = b.grow(a);
-        }
-        for q in [lo, hi] {
-            if (ta < q && q < tc) || (tc < q && q < ta) {
-                let mut p = a + (c - a) * ((q - ta) / (tc - ta));
-                p[axis] = q;
-                b = b.grow(p);
-            }
-        }
-    }
+    let t = axis_coordinates(tri, axis);
+    let b = section(tri, &t, axis, lo)
+        .union(section(tri, &t, axis, hi))
+        .union(vertices_between(tri, &t, (lo, hi)));
     bounded(b, r, axis, (lo, hi))
 }
 
+/// The vertices' coordinates on `axis` (by array index: a `Vec3A`'s run-time index is a
+/// match).
+fn axis_coordinates(tri: &[Vec3A; 3], axis: usize) -> [f32; 3] {
+    tri.map(|v| v.to_array()[axis])
+}
+
+/// The box of triangle `tri`'s cross-section with the plane at `q` on `axis` (`t` its
+/// vertices' coordinates there): the vertices on it and the points where edges cross it
+/// (exact on `axis`, rounded on the others). Empty for an infinite `q`.
+fn section(tri: &[Vec3A; 3], t: &[f32; 3], axis: usize, q: f32) -> Aabb {
+    let mut b = Aabb::EMPTY;
+    for i in 0..3 {
+        let (a, c) = (tri[i], tri[(i + 1) % 3]);
+        let (ta, tc) = (t[i], t[(i + 1) % 3]);
+        if ta == q {
+            b = b.grow(a);
+        } else if (ta < q && q < tc) || (tc < q && q < ta) {
+            let p = a + (c - a) * ((q - ta) / (tc - ta));
+            b = b.grow(Vec3A::select(AXES[axis], Vec3A::splat(q), p));
+        }
+    }
+    b
+}
+
+/// The box of triangle `tri`'s vertices with coordinates `t` in `[lo, hi]`.
+fn vertices_between(tri: &[Vec3A; 3], t: &[f32; 3], (lo, hi): (f32, f32)) -> Aabb {
+    tri.iter()
+        .zip(t)
+        .filter(|(_, &tv)| lo <= tv && tv <= hi)
+        .fold(Aabb::EMPTY, |b, (v, _)| b.grow(*v))
+}
+
 /// A clipped part's box `b` widened on the axes other than `axis` by 8ε of its
-/// coordinates' magnitude, then kept within the reference's box and the slab `[lo, hi]`.
+/// coordinates' magnitude (the edge crossings' rounding is below 6ε of it), then kept
+/// within the reference's box and the slab `[lo, hi]`; exact on `axis`.
 fn bounded(b: Aabb, r: &PrimRef, axis: usize, (lo, hi): (f32, f32)) -> Aabb {
     if b.is_empty() {
         return b;
